@@ -1,0 +1,1 @@
+"""impactsim: co-simulation of impact-wrench FMUs."""

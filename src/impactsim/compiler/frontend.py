@@ -1,0 +1,185 @@
+"""Front end: parse a Modelica package with pymoca and flatten one model of it.
+
+pymoca does the language work (class lookup, extends, modifiers, connect with flow sums). This
+module adds what pymoca lets through silently: constructs the back end cannot compile are found
+in the source text, so the error names the file and line, which pymoca's flat tree has lost.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pymoca import ast, parser, tree
+
+from .errors import CompilerError, UnsupportedConstructError
+
+# construct -> (regex on comment/string-free source, hint)
+_UNSUPPORTED: dict[str, tuple[str, str]] = {
+    "when": (r"\bwhen\b", "use an if-expression; events come from its relations"),
+    "algorithm": (r"\balgorithm\b", "write equations instead"),
+    "for": (r"\bfor\b", "arrays and for-loops are not supported; write scalar equations"),
+    "initial equation": (r"\binitial\s+equation\b", "give states start values with fixed=true"),
+    "pre()": (r"\bpre\s*\(", "discrete variables are not supported"),
+    "reinit()": (r"\breinit\s*\(", "discrete state changes are not supported"),
+    "array": (r"\b(Real|Integer|Boolean|parameter|constant|input|output)\b[^;=]*\w\s*\[",
+              "declare scalars only"),
+    "if-equation": (r"(^|;|\bequation\b)\s*if\b", "use an if-expression: x = if c then a else b"),
+}
+
+
+def _blank_comments_and_strings(text: str) -> str:
+    """Replace comments and string literals by spaces, keeping line structure."""
+
+    def blank(m: re.Match[str]) -> str:
+        return re.sub(r"[^\n]", " ", m.group(0))
+
+    return re.sub(r'//[^\n]*|/\*.*?\*/|"(?:\\.|[^"\\])*"', blank, text, flags=re.S)
+
+
+def check_supported(path: Path) -> None:
+    """Raise UnsupportedConstructError for the first unsupported construct in a .mo file."""
+    clean = _blank_comments_and_strings(path.read_text(encoding="utf-8"))
+    hits: list[tuple[int, str, str]] = []
+    for construct, (pattern, hint) in _UNSUPPORTED.items():
+        for m in re.finditer(pattern, clean, flags=re.M):
+            if construct == "when" and re.match(r"\s*\(", clean[m.end():]):
+                continue
+            start = m.start() if construct != "if-equation" else clean.index("if", m.start())
+            if construct == "if-equation" and _is_expression_if(clean, start):
+                continue
+            hits.append((clean.count("\n", 0, start) + 1, construct, hint))
+    if hits:
+        line, construct, hint = min(hits)
+        raise UnsupportedConstructError(str(path), line, construct, hint)
+
+
+def _is_expression_if(clean: str, pos: int) -> bool:
+    """An `if` right after `=`, `(`, `,` or an operator is an if-expression."""
+    before = clean[:pos].rstrip()
+    return bool(before) and before[-1] in "=(,+-*/^" or before.endswith(("then", "else"))
+
+
+@dataclass
+class FlatVariable:
+    """One scalar of the flattened model, attributes still as pymoca AST nodes."""
+
+    name: str
+    type: str  # Real, Integer, Boolean
+    prefixes: list[str]
+    value: Any = None
+    start: Any = None
+    fixed: bool | None = None
+    min: Any = None
+    max: Any = None
+    nominal: Any = None
+    unit: str | None = None
+    description: str = ""
+
+    @property
+    def variability(self) -> str:
+        for p in ("constant", "parameter", "discrete"):
+            if p in self.prefixes:
+                return p
+        return "continuous"
+
+    @property
+    def causality(self) -> str:
+        for p in ("input", "output"):
+            if p in self.prefixes:
+                return p
+        return "local"
+
+
+@dataclass
+class FlatModel:
+    """The flattened model: scalar variables and equations (pymoca AST expressions)."""
+
+    name: str
+    description: str
+    variables: dict[str, FlatVariable]
+    equations: list[tuple[Any, Any]]
+    source_files: list[Path] = field(default_factory=list)
+
+
+def _primary(node: Any) -> Any:
+    """Value of an attribute node: None when unset, else the node itself (maybe an expression)."""
+    if isinstance(node, ast.Primary):
+        return node.value
+    return node
+
+
+def load_library(root: Path) -> ast.Tree:
+    """Parse the package directory `root` (MSL style: package.mo + one file per class)."""
+    files = sorted(root.rglob("*.mo"))
+    if not files:
+        raise CompilerError(f"{root}: no .mo files found")
+    for f in files:
+        check_supported(f)
+    try:
+        return parser.dir_to_tree(root)
+    except Exception as e:  # pymoca's syntax errors already carry file positions
+        raise CompilerError(f"{root}: Modelica parse error: {e}") from e
+
+
+def flatten(library_root: Path, model_name: str) -> FlatModel:
+    """Flatten `model_name` (full Modelica path) of the package at `library_root`."""
+    lib = load_library(library_root)
+    try:
+        flat_tree = tree.flatten(lib, ast.ComponentRef.from_string(model_name))
+    except Exception as e:
+        raise CompilerError(f"cannot flatten {model_name}: {type(e).__name__}: {e}") from e
+    if len(flat_tree.classes) != 1:
+        raise CompilerError(f"flattening {model_name} gave {len(flat_tree.classes)} classes")
+    cls = next(iter(flat_tree.classes.values()))
+    variables: dict[str, FlatVariable] = {}
+    for sym in cls.symbols.values():
+        type_name = sym.type.name if isinstance(sym.type, ast.ComponentRef) else str(sym.type)
+        if type_name not in ("Real", "Integer", "Boolean"):
+            raise CompilerError(f"{model_name}: variable {sym.name} has unsupported type {type_name}")
+        dims = sym.dimensions
+        if any(_primary(d) not in (None, 1) for row in dims for d in row):
+            raise CompilerError(f"{model_name}: variable {sym.name} is an array (unsupported)")
+        fixed = _primary(sym.fixed)
+        variables[sym.name] = FlatVariable(
+            name=sym.name,
+            type=type_name,
+            prefixes=[p for p in sym.prefixes if p != "state"],
+            value=_primary(sym.value),
+            start=_primary(sym.start),
+            fixed=bool(fixed) if isinstance(fixed, bool) else None,
+            min=_primary(sym.min),
+            max=_primary(sym.max),
+            nominal=_primary(sym.nominal),
+            unit=_primary(sym.unit),
+            description=(sym.comment or "").strip(),
+        )
+    equations: list[tuple[Any, Any]] = []
+    for eq in cls.equations:
+        if not isinstance(eq, ast.Equation):
+            raise CompilerError(f"{model_name}: unsupported equation kind {type(eq).__name__}")
+        left = eq.left
+        if isinstance(left, ast.Symbol):  # pymoca writes 'unconnected flow = 0' this way
+            left = ast.ComponentRef(name=left.name)
+        equations.append((left, eq.right))
+    if cls.initial_equations:
+        raise CompilerError(f"{model_name}: initial equations are not supported")
+    return FlatModel(
+        name=model_name,
+        description=_class_description(lib, model_name),
+        variables=variables,
+        equations=equations,
+        source_files=sorted(library_root.rglob("*.mo")),
+    )
+
+
+def _class_description(lib: ast.Tree, model_name: str) -> str:
+    node: Any = lib
+    for part in model_name.split("."):
+        classes = getattr(node, "classes", {})
+        if part not in classes:
+            return ""
+        node = classes[part]
+    return (getattr(node, "comment", "") or "").strip()

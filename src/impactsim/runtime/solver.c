@@ -1,0 +1,331 @@
+/* Dormand-Prince 5(4) (Hairer, Norsett, Wanner: Solving ODEs I, II.5) with the 4th-order
+ * continuous extension for event location.
+ *
+ * Events: during a step the modes m are frozen, so the right-hand side is smooth. A state
+ * event is a point where an event indicator no longer agrees with its mode. It is bracketed
+ * within the accepted step, narrowed on the dense output (Illinois), and the step is then
+ * redone with the full 5th-order formula to end exactly on the far side of the root, where
+ * the modes are updated by event iteration and integration restarts. */
+#include "solver.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { RHS_OK = 0, RHS_FAIL = 1, RHS_NONFINITE = 2 };
+
+typedef struct {
+    double *k[7], *y1, *yt, *r[5], *z0, *z1, *zlo, *zhi, *zt, *ybuf, *wbuf, *xd;
+} Work;
+
+static const double C2 = 1.0 / 5, C3 = 3.0 / 10, C4 = 4.0 / 5, C5 = 8.0 / 9;
+static const double A21 = 1.0 / 5;
+static const double A31 = 3.0 / 40, A32 = 9.0 / 40;
+static const double A41 = 44.0 / 45, A42 = -56.0 / 15, A43 = 32.0 / 9;
+static const double A51 = 19372.0 / 6561, A52 = -25360.0 / 2187, A53 = 64448.0 / 6561,
+                    A54 = -212.0 / 729;
+static const double A61 = 9017.0 / 3168, A62 = -355.0 / 33, A63 = 46732.0 / 5247,
+                    A64 = 49.0 / 176, A65 = -5103.0 / 18656;
+static const double A71 = 35.0 / 384, A73 = 500.0 / 1113, A74 = 125.0 / 192,
+                    A75 = -2187.0 / 6784, A76 = 11.0 / 84;
+/* error coefficients: 5th minus embedded 4th order weights */
+static const double E1 = 71.0 / 57600, E3 = -71.0 / 16695, E4 = 71.0 / 1920,
+                    E5 = -17253.0 / 339200, E6 = 22.0 / 525, E7 = -1.0 / 40;
+/* continuous extension */
+static const double D1 = -12715105075.0 / 11282082432.0, D3 = 87487479700.0 / 32700410799.0,
+                    D4 = -10690763975.0 / 1880347072.0, D5 = 701980252875.0 / 199316789632.0,
+                    D6 = -1453857185.0 / 822651844.0, D7 = 69997945.0 / 29380423.0;
+
+static Work *work(Instance *I)
+{
+    const int nx = I->mi->nx, nz = I->mi->nz, ny = I->mi->ny, nw = I->mi->nw;
+    Work *W;
+    double *d;
+    int i;
+    if (I->solver) return (Work *)I->solver;
+    W = (Work *)calloc(1, sizeof(Work));
+    d = (double *)calloc((size_t)(15 * nx + 5 * nz + ny + nw) + 1, sizeof(double));
+    if (!W || !d) {
+        free(W);
+        free(d);
+        return NULL;
+    }
+    for (i = 0; i < 7; i++, d += nx) W->k[i] = d;
+    W->y1 = d; d += nx;
+    W->yt = d; d += nx;
+    for (i = 0; i < 5; i++, d += nx) W->r[i] = d;
+    W->z0 = d; d += nz;
+    W->z1 = d; d += nz;
+    W->zlo = d; d += nz;
+    W->zhi = d; d += nz;
+    W->zt = d; d += nz;
+    W->ybuf = d; d += ny;
+    W->wbuf = d; d += nw;
+    W->xd = d;
+    I->solver = W;
+    return W;
+}
+
+void solver_free(Instance *I)
+{
+    Work *W = (Work *)I->solver;
+    if (!W) return;
+    free(W->k[0]); /* the single data block starts at k[0] */
+    free(W);
+    I->solver = NULL;
+}
+
+static int rhs(Instance *I, Work *W, double t, const double *x, double *xdot, double *z)
+{
+    int i;
+    if (inst_eval_at(I, t, x, xdot, W->ybuf, z, W->wbuf) != ST_OK) return RHS_FAIL;
+    for (i = 0; i < I->mi->nx; i++)
+        if (!isfinite(xdot[i])) return RHS_NONFINITE;
+    for (i = 0; i < I->mi->nz; i++)
+        if (!isfinite(z[i])) return RHS_NONFINITE;
+    return RHS_OK;
+}
+
+static double rtol_of(const Instance *I)
+{
+    double r = I->s->solver_rtol;
+    return I->s->tol_exp > 0.0 && I->s->tol_exp < r ? I->s->tol_exp : r;
+}
+
+static double wrms(const Instance *I, const double *v, const double *ya, const double *yb,
+                   double rtol)
+{
+    const int nx = I->mi->nx;
+    double sum = 0.0;
+    int i;
+    if (nx == 0) return 0.0;
+    for (i = 0; i < nx; i++) {
+        double sc = rtol * I->mi->x_nominal[i] + rtol * fmax(fabs(ya[i]), yb ? fabs(yb[i]) : 0.0);
+        double e = v[i] / sc;
+        sum += e * e;
+    }
+    return sqrt(sum / nx);
+}
+
+/* One Dormand-Prince step from (t, y) with k[0] = f(t, y) given: y1, k[6] = f(t+h, y1), z1 and
+ * the scaled error norm. */
+static int rk_step(Instance *I, Work *W, double t, const double *y, double h, double *err)
+{
+    const int nx = I->mi->nx;
+    double **k = W->k, *yt = W->yt;
+    int i, rc;
+#define STAGE(c, expr, kout)                                          \
+    do {                                                              \
+        for (i = 0; i < nx; i++) yt[i] = y[i] + h * (expr);           \
+        if ((rc = rhs(I, W, t + (c) * h, yt, kout, W->zt)) != RHS_OK) \
+            return rc;                                                \
+    } while (0)
+    STAGE(C2, A21 * k[0][i], k[1]);
+    STAGE(C3, A31 * k[0][i] + A32 * k[1][i], k[2]);
+    STAGE(C4, A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i], k[3]);
+    STAGE(C5, A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i], k[4]);
+    STAGE(1.0, A61 * k[0][i] + A62 * k[1][i] + A63 * k[2][i] + A64 * k[3][i] + A65 * k[4][i],
+          k[5]);
+#undef STAGE
+    for (i = 0; i < nx; i++)
+        W->y1[i] = y[i] + h * (A71 * k[0][i] + A73 * k[2][i] + A74 * k[3][i] + A75 * k[4][i] +
+                               A76 * k[5][i]);
+    if ((rc = rhs(I, W, t + h, W->y1, k[6], W->z1)) != RHS_OK) return rc;
+    for (i = 0; i < nx; i++)
+        yt[i] = h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] +
+                     E7 * k[6][i]);
+    *err = wrms(I, yt, y, W->y1, rtol_of(I));
+    return RHS_OK;
+}
+
+static void dense_prepare(Instance *I, Work *W, const double *y, double h)
+{
+    double **k = W->k, **r = W->r;
+    int i;
+    for (i = 0; i < I->mi->nx; i++) {
+        double dy = W->y1[i] - y[i], b = h * k[0][i] - dy;
+        r[0][i] = y[i];
+        r[1][i] = dy;
+        r[2][i] = b;
+        r[3][i] = dy - h * k[6][i] - b;
+        r[4][i] = h * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] +
+                       D6 * k[5][i] + D7 * k[6][i]);
+    }
+}
+
+static void dense_eval(Instance *I, Work *W, double theta, double *y)
+{
+    double **r = W->r, th1 = 1.0 - theta;
+    int i;
+    for (i = 0; i < I->mi->nx; i++)
+        y[i] = r[0][i] + theta * (r[1][i] + th1 * (r[2][i] + theta * (r[3][i] + th1 * r[4][i])));
+}
+
+static int mode_of(const Instance *I, int i, double z)
+{
+    return I->mi->z_kind[i] ? z >= 0.0 : z > 0.0;
+}
+
+/* First point in (t, t+h] where some indicator disagrees with its mode, to ~1e-12 relative
+ * time precision; returns the far (disagreeing) side of the final bracket. */
+static int locate_event(Instance *I, Work *W, double t, double h, double *t_root)
+{
+    const int nz = I->mi->nz;
+    double ta = t, tb = t + h, alpha = 1.0;
+    double ttol = fmax(1e-12 * fmax(fabs(tb), h), 4.0 * DBL_EPSILON * fabs(tb));
+    int side_prev = 0, iter, i, rc;
+    memcpy(W->zlo, W->z0, sizeof(double) * (size_t)nz);
+    memcpy(W->zhi, W->z1, sizeof(double) * (size_t)nz);
+    dense_prepare(I, W, I->x, h);
+    for (iter = 0; iter < 100 && tb - ta > ttol; iter++) {
+        double tm = tb;
+        int side;
+        for (i = 0; i < nz; i++) {
+            double lo = W->zlo[i], hi = W->zhi[i], den;
+            if (mode_of(I, i, hi) == (I->m[i] != 0.0)) continue;
+            den = hi - alpha * lo;
+            tm = fmin(tm, den != 0.0 ? tb - (tb - ta) * hi / den : 0.5 * (ta + tb));
+        }
+        /* stay strictly inside so the bracket always shrinks */
+        if (tm < ta + 0.5 * ttol) tm = ta + 0.5 * ttol;
+        if (tm > tb - 0.5 * ttol) tm = tb - 0.5 * ttol;
+        if (!(tm > ta && tm < tb)) tm = 0.5 * (ta + tb);
+        dense_eval(I, W, (tm - t) / h, W->yt);
+        if ((rc = rhs(I, W, tm, W->yt, W->xd, W->zt)) != RHS_OK) return rc;
+        if (inst_modes_consistent(I, W->zt)) {
+            ta = tm;
+            memcpy(W->zlo, W->zt, sizeof(double) * (size_t)nz);
+            side = 2;
+        } else {
+            tb = tm;
+            memcpy(W->zhi, W->zt, sizeof(double) * (size_t)nz);
+            side = 1;
+        }
+        /* Illinois: when the same end survives twice, halve its weight */
+        if (side == side_prev) alpha = side == 1 ? alpha * 0.5 : alpha * 2.0;
+        else alpha = 1.0;
+        side_prev = side;
+    }
+    *t_root = tb;
+    return RHS_OK;
+}
+
+/* Initial step size (Hairer's starting step heuristic for order 5). */
+static double initial_step(Instance *I, Work *W, double t, double rtol)
+{
+    const int nx = I->mi->nx;
+    double d0 = wrms(I, I->x, I->x, NULL, rtol), d1 = wrms(I, W->k[0], I->x, NULL, rtol);
+    double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1, d2, h1;
+    int i;
+    if (nx == 0) return INFINITY;
+    for (i = 0; i < nx; i++) W->yt[i] = I->x[i] + h0 * W->k[0][i];
+    if (rhs(I, W, t + h0, W->yt, W->k[1], W->zt) != RHS_OK) return h0 * 1e-3;
+    for (i = 0; i < nx; i++) W->k[1][i] -= W->k[0][i];
+    d2 = wrms(I, W->k[1], I->x, NULL, rtol) / h0;
+    h1 = fmax(d1, d2) <= 1e-15 ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / fmax(d1, d2), 0.2);
+    return fmin(100.0 * h0, h1);
+}
+
+static int fail(Instance *I, int rc, double t)
+{
+    if (rc == RHS_NONFINITE)
+        inst_log(I, ST_ERROR, "logStatusError",
+                 "derivatives or event indicators are NaN/Inf at t=%.17g", t);
+    else if (rc == RHS_FAIL)
+        inst_log(I, ST_ERROR, "logStatusError", "model evaluation failed at t=%.17g", t);
+    return ST_ERROR;
+}
+
+/* Event at the current instance point: update modes, then f and z for the new modes. */
+static int handle_event(Instance *I, Work *W)
+{
+    int rc;
+    I->s->valid = 0;
+    inst_log(I, ST_OK, "logEvents", "state event at t=%.17g", I->s->time);
+    if ((rc = inst_event_iteration(I)) != ST_OK) return rc;
+    rc = rhs(I, W, I->s->time, I->x, W->k[0], W->z0);
+    return rc == RHS_OK ? ST_OK : fail(I, rc, I->s->time);
+}
+
+int solver_integrate(Instance *I, double t_end)
+{
+    const int nx = I->mi->nx;
+    const double rtol = rtol_of(I), hmax = I->s->solver_max_step;
+    double t = I->s->time, h = I->s->h_next, err = 0.0;
+    int rc, rejected = 0, last_rc = RHS_OK;
+    Work *W = work(I);
+    if (!W) {
+        inst_log(I, ST_ERROR, "logStatusError", "out of memory");
+        return ST_ERROR;
+    }
+    if ((rc = rhs(I, W, t, I->x, W->k[0], W->z0)) != RHS_OK) return fail(I, rc, t);
+    /* inputs or parameters set since the last step may have moved an indicator */
+    if (!inst_modes_consistent(I, W->z0)) {
+        if (handle_event(I, W) != ST_OK) return ST_ERROR;
+        h = 0.0;
+    }
+    while (t < t_end) {
+        double remaining = t_end - t, hmin = 8.0 * DBL_EPSILON * fmax(fabs(t), fabs(t_end));
+        double h_natural, fac, t_ev;
+        int clipped = 0;
+        if (remaining <= hmin) break; /* rounding sliver: not worth a step */
+        if (h <= 0.0) h = initial_step(I, W, t, rtol);
+        if (hmax > 0.0 && h > hmax) h = hmax;
+        h_natural = h;
+        /* do not leave a sliver behind the last step */
+        if (h >= remaining || remaining - h < 1e-3 * h) {
+            h = remaining;
+            clipped = 1;
+        }
+        if (h < hmin) {
+            inst_log(I, ST_ERROR, "logStatusError", "step size underflow (h=%g) at t=%.17g%s", h,
+                     t, last_rc == RHS_NONFINITE ? ": derivatives are NaN/Inf" : "");
+            return ST_ERROR;
+        }
+        rc = rk_step(I, W, t, I->x, h, &err);
+        last_rc = rc;
+        if (rc == RHS_FAIL) return fail(I, rc, t);
+        if (rc == RHS_NONFINITE || !(err <= 1.0)) {
+            /* a trial point may leave the model's domain: shrink like a rejection */
+            h *= rc == RHS_NONFINITE ? 0.25 : fmax(0.2, 0.9 * pow(err, -0.2));
+            rejected = 1;
+            continue;
+        }
+        fac = err == 0.0 ? 5.0 : fmin(5.0, fmax(0.2, 0.9 * pow(err, -0.2)));
+        if (rejected) fac = fmin(fac, 1.0);
+        rejected = 0;
+        if (I->mi->nz > 0 && !inst_modes_consistent(I, W->z1)) {
+            if ((rc = locate_event(I, W, t, h, &t_ev)) != RHS_OK) return fail(I, rc, t);
+            if (t_ev < t + h) {
+                rc = rk_step(I, W, t, I->x, t_ev - t, &err);
+                if (rc != RHS_OK) return fail(I, rc, t);
+            } else {
+                t_ev = clipped ? t_end : t + h;
+            }
+            t = t_ev;
+            memcpy(I->x, W->y1, sizeof(double) * (size_t)nx);
+            I->s->time = t;
+            if (!inst_modes_consistent(I, W->z1)) {
+                if (handle_event(I, W) != ST_OK) return ST_ERROR;
+                h = 0.0; /* the dynamics may change scale completely: estimate afresh */
+            } else {
+                /* the exact step landed before the root: carry on from here */
+                memcpy(W->k[0], W->k[6], sizeof(double) * (size_t)nx);
+                memcpy(W->z0, W->z1, sizeof(double) * (size_t)I->mi->nz);
+            }
+            continue;
+        }
+        t = clipped ? t_end : t + h;
+        memcpy(I->x, W->y1, sizeof(double) * (size_t)nx);
+        memcpy(W->k[0], W->k[6], sizeof(double) * (size_t)nx);
+        memcpy(W->z0, W->z1, sizeof(double) * (size_t)I->mi->nz);
+        I->s->time = t;
+        /* a step cut short to hit t_end says nothing against the natural step size */
+        h = clipped ? fmax(h * fac, h_natural) : h * fac;
+    }
+    I->s->time = t_end;
+    I->s->h_next = h;
+    I->s->valid = 0;
+    return ST_OK;
+}

@@ -1,0 +1,126 @@
+package CompilerTests "Small models exercising one compiler feature each"
+  connector Flange "Rotational flange: angle and cut torque"
+    Real phi(unit = "rad") "absolute rotation angle";
+    flow Real tau(unit = "N.m") "cut torque, positive into the component";
+  end Flange;
+
+  model Inertia "Rotating mass"
+    parameter Real J(unit = "kg.m2") = 1 "moment of inertia";
+    parameter Real phi0(unit = "rad") = 0 "initial angle";
+    Flange a "left flange";
+    Flange b "right flange";
+    Real phi(start = phi0, fixed = true, unit = "rad") "angle";
+    Real w(start = 0, fixed = true, unit = "rad/s") "angular speed";
+  equation
+    phi = a.phi;
+    phi = b.phi;
+    w = der(phi);
+    J * der(w) = a.tau + b.tau;
+  end Inertia;
+
+  model Shaft "Massless rigid shaft: passes angle and torque"
+    Flange a "left flange";
+    Flange b "right flange";
+  equation
+    a.phi = b.phi;
+    a.tau + b.tau = 0;
+  end Shaft;
+
+  model TorqueSource "Torque from an input signal"
+    input Real tau_in(unit = "N.m") "driving torque";
+    Flange b "driven flange";
+  equation
+    b.tau = -tau_in;
+  end TorqueSource;
+
+  model SpringDamper "Linear spring and damper on the relative angle"
+    parameter Real c(unit = "N.m/rad") = 1e3 "stiffness";
+    parameter Real d(unit = "N.m.s/rad") = 1 "damping";
+    Flange a "left flange";
+    Flange b "right flange";
+    Real phi_rel(unit = "rad") "relative angle";
+    Real tau(unit = "N.m") "transmitted torque";
+  equation
+    phi_rel = b.phi - a.phi;
+    tau = c * phi_rel + d * der(phi_rel);
+    b.tau = tau;
+    a.tau = -tau;
+  end SpringDamper;
+
+  model Chain "Torque source through a chain of rigid shafts to an inertia"
+    input Real tau(unit = "N.m", start = 0) "applied torque";
+    output Real w(unit = "rad/s") "speed of the inertia";
+    TorqueSource src;
+    Shaft s1;
+    Shaft s2;
+    Shaft s3;
+    Inertia inertia(J = 2);
+  equation
+    src.tau_in = tau;
+    connect(src.b, s1.a);
+    connect(s1.b, s2.a);
+    connect(s2.b, s3.a);
+    connect(s3.b, inertia.a);
+    w = inertia.w;
+  end Chain;
+
+  model RigidInertias "Two inertias connected rigidly: index 2 before reduction"
+    input Real tau(unit = "N.m", start = 1) "applied torque";
+    TorqueSource src;
+    Inertia i1(J = 2);
+    Inertia i2(J = 3);
+  equation
+    src.tau_in = tau;
+    connect(src.b, i1.a);
+    connect(i1.b, i2.a);
+  end RigidInertias;
+
+  model DamperOnRelativeAngle "Spring-damper using der() of a relative angle between two inertias"
+    input Real tau(unit = "N.m", start = 1) "applied torque";
+    TorqueSource src;
+    Inertia i1(J = 2);
+    SpringDamper sd(c = 100, d = 3);
+    Inertia i2(J = 0.5, phi0 = 0.1);
+  equation
+    src.tau_in = tau;
+    connect(src.b, i1.a);
+    connect(i1.b, sd.a);
+    connect(sd.b, i2.a);
+  end DamperOnRelativeAngle;
+
+  model NonlinearLoop "An algebraic loop no symbolic solution exists for"
+    output Real z(start = 1) "root of z^3 + z = 2 + sin(time)";
+    output Real y "a variable computed after the loop";
+  equation
+    z^3 + z = 2 + sin(time);
+    y = 2 * z;
+  end NonlinearLoop;
+
+  model TimeDependent "An explicitly time-dependent right-hand side"
+    parameter Real a = 2 "amplitude";
+    Real x(start = 0, fixed = true) "integral of a*sin(time)";
+  equation
+    der(x) = a * sin(time);
+  end TimeDependent;
+
+  model BoundParameters "Parameters bound to expressions of other parameters"
+    parameter Real a = 2 "free parameter";
+    parameter Real b = 3 * a "bound to a";
+    parameter Real c = b + a "bound to b and a";
+    output Real y "b + c";
+    Real x(start = b, fixed = true) "state started at b";
+  equation
+    der(x) = -x;
+    y = b + c;
+  end BoundParameters;
+
+  model Events "If-expression relations become event indicators"
+    parameter Real k = 10 "stiffness";
+    input Real u(start = 0) "input";
+    Real x(start = 1, fixed = true) "state";
+    output Real f "one-sided force";
+  equation
+    der(x) = u - f;
+    f = if x > 0.5 then k * (x - 0.5) else if noEvent(x < -1) then 1 else 0;
+  end Events;
+end CompilerTests;

@@ -1,0 +1,155 @@
+"""Compiler back end: each test compiles a small model and checks the resulting ODE numerically
+against equations derived by hand."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from impactsim.compiler import ModelError, UnsupportedConstructError, compile_model_path, ode_for
+from impactsim.compiler.ode import Ode
+
+MODELS = Path(__file__).parent / "models"
+LIB = MODELS / "CompilerTests"
+
+
+def evaluate(ode: Ode, t: float, x: list[float], u: list[float], modes: list[float] | None = None,
+             p: dict[str, float] | None = None) -> dict[str, float]:
+    """All variables of the model by name at one point (states, derivatives, outputs, locals)."""
+    pv = [q.default for q in ode.dae.tunable]
+    for k, q in enumerate(ode.dae.tunable):
+        if p and q.name in p:
+            pv[k] = p[q.name]
+    pc = ode.calc_params(pv) if ode.dae.tunable else []
+    m = modes if modes is not None else [0.0] * len(ode.dae.relations.items)
+    xdot, y, z, w = (np.array(v.full()).ravel() for v in ode.eval(t, x, u, pv, pc, m))
+    out = dict(zip(ode.states, x))
+    out.update(zip(ode.der_names, xdot))
+    out.update(zip(ode.outputs, y))
+    out.update(zip(ode.locals, w))
+    out.update({f"z{k}": v for k, v in enumerate(z)})
+    return out
+
+
+def test_alias_elimination_on_connector_chain_keeps_signs() -> None:
+    ode = ode_for(LIB, "CompilerTests.Chain")
+    assert sorted(ode.states) == ["inertia.phi", "inertia.w"]
+    # every connector angle and cut torque of the chain but the inertia's is an alias
+    assert ode.n_aliases >= 12
+    v = evaluate(ode, 0.0, [0.3, 1.5], [4.0])
+    assert v["der(inertia.w)"] == pytest.approx(4.0 / 2.0, rel=1e-15)
+    assert v["w"] == 1.5
+    for name in ("src.b.phi", "s1.a.phi", "s2.b.phi", "s3.b.phi", "inertia.a.phi"):
+        assert v[name] == 0.3
+    # the torque flows in through every shaft: into a flange +4, out of the other -4
+    for shaft in ("s1", "s2", "s3"):
+        assert v[f"{shaft}.a.tau"] == 4.0 and v[f"{shaft}.b.tau"] == -4.0
+    assert v["src.b.tau"] == -4.0 and v["inertia.a.tau"] == 4.0
+
+
+def test_index_reduction_rigidly_connected_inertias() -> None:
+    ode = ode_for(LIB, "CompilerTests.RigidInertias")
+    # one rigid body: two states left out of four candidates
+    assert len(ode.states) == 2
+    phi_state = next(s for s in ode.states if s.endswith(".phi"))
+    w_state = next(s for s in ode.states if s.endswith(".w"))
+    x = [0.0, 0.0]
+    x[ode.states.index(phi_state)] = 0.7
+    x[ode.states.index(w_state)] = 2.0
+    v = evaluate(ode, 0.0, x, [10.0])
+    assert v[f"der({w_state})"] == pytest.approx(10.0 / (2.0 + 3.0), rel=1e-14)
+    assert v["i1.phi"] == v["i2.phi"] == 0.7
+    assert v["i1.w"] == v["i2.w"] == 2.0
+    # the coupling torque accelerates i2 alone: J2 * a
+    assert v["i2.a.tau"] == pytest.approx(3.0 * 2.0, rel=1e-14)
+
+
+def test_index_reduction_contact_law_with_der_of_relative_angle() -> None:
+    ode = ode_for(LIB, "CompilerTests.DamperOnRelativeAngle")
+    assert sorted(ode.states) == ["i1.phi", "i1.w", "i2.phi", "i2.w"]
+    x = {"i1.phi": 0.2, "i1.w": 1.0, "i2.phi": 0.25, "i2.w": -0.5}
+    v = evaluate(ode, 0.0, [x[s] for s in ode.states], [2.0])
+    rel, rel_dot = 0.25 - 0.2, -0.5 - 1.0
+    tau = 100 * rel + 3 * rel_dot
+    assert v["sd.tau"] == pytest.approx(tau, rel=1e-14)
+    assert v["der(i1.w)"] == pytest.approx((2.0 + tau) / 2.0, rel=1e-14)
+    assert v["der(i2.w)"] == pytest.approx(-tau / 0.5, rel=1e-14)
+
+
+def test_nonlinear_algebraic_loop_is_solved_by_newton() -> None:
+    ode = ode_for(LIB, "CompilerTests.NonlinearLoop")
+    assert ode.n_nonlinear == 1
+    for t in (0.0, 0.4, 2.0):
+        v = evaluate(ode, t, [], [])
+        ref = brentq(lambda z: z**3 + z - 2 - math.sin(t), -5, 5, xtol=1e-15)
+        assert v["z"] == pytest.approx(ref, abs=1e-12)
+        assert v["y"] == pytest.approx(2 * ref, abs=1e-12)
+
+
+def test_time_dependence() -> None:
+    ode = ode_for(LIB, "CompilerTests.TimeDependent")
+    for t in (0.0, 0.3, 1.7):
+        v = evaluate(ode, t, [0.0], [], p={"a": 5.0})
+        assert v["der(x)"] == pytest.approx(5.0 * math.sin(t), rel=1e-15, abs=1e-300)
+
+
+def test_parameter_bound_to_parameter_follows_changes() -> None:
+    ode = ode_for(LIB, "CompilerTests.BoundParameters")
+    assert [q.name for q in ode.dae.tunable] == ["a"]
+    assert sorted(q.name for q in ode.dae.calculated) == ["b", "c"]
+    pc = dict(zip([q.name for q in ode.dae.calculated],
+                  np.array(ode.calc_params([5.0]).full()).ravel()))
+    assert pc == {"b": 15.0, "c": 20.0}
+    assert evaluate(ode, 0.0, [1.0], [], p={"a": 5.0})["y"] == 35.0
+    assert float(ode.start(0.0, [5.0], ode.calc_params([5.0]))) == 15.0
+
+
+def test_relations_become_event_indicators_with_frozen_modes() -> None:
+    ode = ode_for(LIB, "CompilerTests.Events")
+    rel = ode.dae.relations.items
+    assert len(rel) == 1 and rel[0].kind == 0  # x > 0.5; the noEvent relation makes none
+    # mode decides the branch, not the current value of x (smooth between events)
+    on = evaluate(ode, 0.0, [0.4], [0.0], modes=[1.0])
+    off = evaluate(ode, 0.0, [0.6], [0.0], modes=[0.0])
+    assert on["f"] == pytest.approx(10 * (0.4 - 0.5)) and off["f"] == 0.0
+    assert on["z0"] == pytest.approx(0.4 - 0.5) and off["z0"] == pytest.approx(0.1)
+    assert evaluate(ode, 0.0, [-2.0], [0.0], modes=[0.0])["f"] == 1.0
+
+
+def test_unbalanced_model_names_the_unmatched() -> None:
+    with pytest.raises(ModelError) as err:
+        ode_for(MODELS / "BadModels", "BadModels.Unbalanced")
+    assert "unknown: z" in str(err.value)
+
+
+def test_overdetermined_model_is_reported_as_singular() -> None:
+    with pytest.raises(ModelError, match="singular"):
+        ode_for(MODELS / "BadModels", "BadModels.Overdetermined")
+
+
+def test_when_is_rejected_with_file_and_line() -> None:
+    with pytest.raises(UnsupportedConstructError) as err:
+        ode_for(MODELS / "WhenModels", "WhenModels.Bounce")
+    assert err.value.construct == "when"
+    assert err.value.line == 8
+    assert err.value.path.endswith("WhenModels/package.mo")
+
+
+def test_compiled_model_layout_and_dependencies() -> None:
+    cm = compile_model_path(LIB, "CompilerTests.DamperOnRelativeAngle", identifier="Damper")
+    vrs = [v.vr for v in cm.variables]
+    assert vrs == list(range(1, len(vrs) + 1))  # vr 0 is time
+    kinds = [v.kind for v in cm.variables]
+    order = ["state", "derivative", "input", "output", "parameter", "calculatedParameter", "local"]
+    assert kinds == sorted(kinds, key=order.index)
+    der_w2 = cm.by_name("der(i2.w)")
+    deps = {cm.variables[d - 1].name for d in cm.dependencies[der_w2.vr]}
+    assert deps == {"i1.phi", "i1.w", "i2.phi", "i2.w"}  # not the input torque
+    der_w1 = cm.by_name("der(i1.w)")
+    assert "tau" in {cm.variables[d - 1].name for d in cm.dependencies[der_w1.vr]}
+    assert cm.by_name("i2.phi").start == 0.1
+    assert "MODEL_INFO" in cm.c_sources["model_glue.c"]
