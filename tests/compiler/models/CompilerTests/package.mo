@@ -123,4 +123,47 @@ package CompilerTests "Small models exercising one compiler feature each"
     der(x) = u - f;
     f = if x > 0.5 then k * (x - 0.5) else if noEvent(x < -1) then 1 else 0;
   end Events;
+  model Contact "One-sided contact: Kelvin-Voigt while the flanges overlap, nothing otherwise"
+    parameter Real k(unit = "N.m/rad") = 1e5 "contact stiffness";
+    parameter Real d(unit = "N.m.s/rad") = 0.5 "contact damping";
+    Flange a "hitting flange";
+    Flange b "hit flange";
+    Real delta(unit = "rad") "penetration of a into b";
+    Real tau(unit = "N.m") "contact torque on b";
+  equation
+    delta = a.phi - b.phi;
+    tau = if delta > 0 then k * delta + d * der(delta) else 0;
+    b.tau = -tau;
+    a.tau = tau;
+  end Contact;
+
+  model GroundDamper "Viscous damper to the fixed housing"
+    parameter Real d(unit = "N.m.s/rad") = 1 "damping";
+    Flange a "flange";
+  equation
+    a.tau = d * der(a.phi);
+  end GroundDamper;
+
+  model OneSidedContact "Motor torque, inertia, spring, inertia hitting a third inertia"
+    parameter Real tau_m(unit = "N.m") = 2 "motor torque";
+    output Real contact_tau(unit = "N.m") "contact torque";
+    output Real w3(unit = "rad/s") "speed of the hit inertia";
+    Inertia i1(J = 1e-3);
+    SpringDamper spring(c = 50, d = 0);
+    Inertia i2(J = 1e-4);
+    Contact contact(k = 1e5, d = 0.5);
+    Inertia i3(J = 2e-4, phi0 = 0.05);
+    GroundDamper ground(d = 0.02);
+    TorqueSource motor;
+  equation
+    motor.tau_in = tau_m;
+    connect(motor.b, i1.a);
+    connect(i1.b, spring.a);
+    connect(spring.b, i2.a);
+    connect(i2.b, contact.a);
+    connect(contact.b, i3.a);
+    connect(i3.b, ground.a);
+    contact_tau = contact.tau;
+    w3 = i3.w;
+  end OneSidedContact;
 end CompilerTests;

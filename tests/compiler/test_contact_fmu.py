@@ -1,0 +1,109 @@
+"""End to end: a one-sided contact model compiled from Modelica to FMUs (FMI 2 and 3) agrees with
+equations written by hand and integrated by scipy with the contact switches located as events."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from impactsim.build import build_one
+
+LIB = Path(__file__).parent / "models" / "CompilerTests"
+STOP = 0.02
+# parameters of CompilerTests.OneSidedContact
+TAU_M, J1, C, J2, K, D, J3, PHI3_0, DG = 2.0, 1e-3, 50.0, 1e-4, 1e5, 0.5, 2e-4, 0.05, 0.02
+
+
+def rhs(t: float, x: np.ndarray, contact: bool) -> np.ndarray:
+    phi1, w1, phi2, w2, phi3, w3 = x
+    tau_s = C * (phi2 - phi1)
+    tau_c = K * (phi2 - phi3) + D * (w2 - w3) if contact else 0.0
+    return np.array([w1, (TAU_M + tau_s) / J1, w2, (-tau_s - tau_c) / J2, w3,
+                     (tau_c - DG * w3) / J3])
+
+
+def reference() -> tuple[list, list[float]]:
+    """Piecewise DOP853 solutions between contact switches; returns segments and switch times."""
+    segments, switches = [], []
+    t, x, contact = 0.0, np.array([0, 0, 0, 0, PHI3_0, 0.0]), False
+    while t < STOP:
+        def closing(t: float, x: np.ndarray, c: bool = contact) -> float:
+            return x[2] - x[4]
+        closing.terminal = True  # type: ignore[attr-defined]
+        closing.direction = -1.0 if contact else 1.0  # type: ignore[attr-defined]
+        # max_step: a short excursion must not fit inside one step and cross twice unseen
+        sol = solve_ivp(rhs, (t, STOP), x, method="DOP853", rtol=1e-12, atol=1e-14, max_step=2e-5,
+                        events=closing, args=(contact,), dense_output=True)
+        segments.append((t, sol.t[-1], contact, sol.sol))
+        if sol.status == 1:
+            switches.append(sol.t[-1])
+            t, x, contact = sol.t[-1], sol.y[:, -1], not contact
+        else:
+            break
+    return segments, switches
+
+
+def ref_at(segments: list, times: np.ndarray) -> dict[str, np.ndarray]:
+    x = np.empty((len(times), 6))
+    contact = np.zeros(len(times), dtype=bool)
+    for k, t in enumerate(times):
+        for t0, t1, c, sol in segments:
+            if t0 <= t <= t1:
+                x[k], contact[k] = sol(t), c
+                break
+    tau_c = np.where(contact, K * (x[:, 2] - x[:, 4]) + D * (x[:, 3] - x[:, 5]), 0.0)
+    names = ["i1.phi", "i1.w", "i2.phi", "i2.w", "i3.phi", "i3.w"]
+    out = {n: x[:, k] for k, n in enumerate(names)}
+    out["contact_tau"] = tau_c
+    out["w3"] = x[:, 5]
+    return out
+
+
+@pytest.fixture(scope="module")
+def ref() -> tuple[list, list[float]]:
+    return reference()
+
+
+@pytest.fixture(scope="module", params=[2, 3])
+def fmu(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> str:
+    out = tmp_path_factory.mktemp(f"contact{request.param}")
+    return str(build_one(LIB, "CompilerTests.OneSidedContact", "OneSidedContact", request.param,
+                         out))
+
+
+SIGNALS = ["i1.phi", "i1.w", "i2.phi", "i2.w", "i3.phi", "i3.w", "contact_tau", "w3"]
+
+
+def _compare(result: np.ndarray, segments: list, switches: list[float]) -> dict[str, float]:
+    t = result["time"]
+    # samples within 1 ns of a switch may sit on either side of a torque jump
+    keep = np.all(np.abs(t[:, None] - np.array(switches)[None, :]) > 1e-9, axis=1) \
+        if switches else np.ones(len(t), bool)
+    keep &= np.r_[True, np.diff(t) > 0]
+    r = ref_at(segments, t[keep])
+    return {s: float(np.max(np.abs(result[s][keep] - r[s])) / np.max(np.abs(r[s])))
+            for s in SIGNALS}
+
+
+def test_reference_has_several_impacts(ref: tuple[list, list[float]]) -> None:
+    _, switches = ref
+    assert len(switches) >= 4  # at least two closing and two opening events
+
+
+def test_model_exchange_cvode_matches_reference(fmu: str, ref: tuple[list, list[float]]) -> None:
+    res = fmpy.simulate_fmu(fmu, stop_time=STOP, fmi_type="ModelExchange", solver="CVode",
+                            relative_tolerance=1e-8, output_interval=1e-5, output=SIGNALS)
+    err = _compare(res, *ref)
+    assert max(err.values()) <= 1e-6, err
+
+
+def test_co_simulation_default_settings_matches_reference(
+        fmu: str, ref: tuple[list, list[float]]) -> None:
+    res = fmpy.simulate_fmu(fmu, stop_time=STOP, fmi_type="CoSimulation", output_interval=1e-5,
+                            output=SIGNALS)
+    err = _compare(res, *ref)
+    assert max(err.values()) <= 1e-6, err
