@@ -1,0 +1,387 @@
+within ImpactWrench;
+package Components "Bodies (CSS), working surface pairs (WSP) and supports of the hammer mechanism and the joints"
+
+  model Inertia "Rigid rotational body: CSS with mass moment of inertia (motor rotor, drive shaft, bar end, bolt head); states 1-6b"
+    extends ImpactWrench.Interfaces.PartialTwoFlanges;
+    parameter Real J(unit = "kg.m2", min = 0) = 1e-4 "Mass moment of inertia";
+    parameter Real phi_start(unit = "rad") = 0 "Start angle";
+    parameter Real w_start(unit = "rad/s") = 0 "Start angular velocity";
+    Real phi(unit = "rad", start = phi_start, fixed = true) "Absolute rotation angle";
+    Real w(unit = "rad/s", start = w_start, fixed = true) "Absolute angular velocity";
+    Real a(unit = "rad/s2") "Absolute angular acceleration";
+    Real E_stored(unit = "J") "Kinetic energy";
+  equation
+    phi = flange_a.phi;
+    phi = flange_b.phi;
+    w = der(phi);
+    a = der(w);
+    J * a = flange_a.tau + flange_b.tau;
+    E_stored = 0.5 * J * w ^ 2;
+  end Inertia;
+
+  model Fixed "Rotational ground: C housing rigidly fixed (test rig clamp); states 1-6b"
+    parameter Real phi0(unit = "rad") = 0 "Fixed angle";
+    ImpactWrench.Interfaces.Flange_b flange "Fixed flange";
+  equation
+    flange.phi = phi0;
+  end Fixed;
+
+  model TFixed "Translational ground: C axial bearing of drive shaft and anvil in the housing; states 1-6b"
+    parameter Real s0(unit = "m") = 0 "Fixed position";
+    ImpactWrench.Interfaces.TFlange_b flange "Fixed flange";
+  equation
+    flange.s = s0;
+  end TFixed;
+
+  model Housing "C user/housing: tool housing held by the hand (effect hand_reaction) or grounded; acts in states 4, 5 (recoil, re-acceleration) and all others"
+    parameter Boolean hand_reaction = false "Effect hand_reaction: housing is a rotational inertia held by a hand spring-damper instead of grounded";
+    parameter Real J_housing(unit = "kg.m2", min = 0) = 0.02 "Housing plus hand rotational inertia about the tool axis (estimate)";
+    parameter Real k_hand(unit = "N.m/rad", min = 0) = 150 "Hand/arm rotational stiffness (estimate)";
+    parameter Real d_hand(unit = "N.m.s/rad", min = 0) = 2 "Hand/arm rotational damping (estimate)";
+    ImpactWrench.Interfaces.Support flange "Housing flange (motor stator, ring gear)";
+    Real phi_h(unit = "rad", start = 0, fixed = true) "Housing angle (driven by the reaction torque; fed back only if hand_reaction)";
+    Real w_h(unit = "rad/s", start = 0, fixed = true) "Housing angular velocity";
+    Real E_stored(unit = "J") "Kinetic and hand-spring energy (0 when grounded)";
+    Real P_loss(unit = "W") "Power dissipated in the hand (0 when grounded)";
+  equation
+    der(phi_h) = w_h;
+    J_housing * der(w_h) = flange.tau - k_hand * phi_h - d_hand * w_h;
+    flange.phi = if hand_reaction then phi_h else 0;
+    flange.w = if hand_reaction then w_h else 0;
+    E_stored = if hand_reaction then 0.5 * J_housing * w_h ^ 2 + 0.5 * k_hand * phi_h ^ 2 else 0;
+    P_loss = if hand_reaction then d_hand * w_h ^ 2 else 0;
+  end Housing;
+
+  model PlanetaryGear "CSS planetary gear (WSP tooth meshes lumped): ideal ratio with torsional output compliance, reaction on the housing; states 1-6b (load peaks in 4, 5)"
+    extends ImpactWrench.Interfaces.PartialTwoFlangesAndSupport;
+    parameter Real ratio(min = 1) = 9.5 "Gear ratio motor speed / drive shaft speed (physics.md: about 9-10)";
+    parameter Real k(unit = "N.m/rad", min = 0) = 3000 "Torsional stiffness at the output (estimate)";
+    parameter Real d(unit = "N.m.s/rad", min = 0) = 0.3 "Torsional damping at the output (estimate)";
+    Real phi_c(unit = "rad") "Twist of the output compliance";
+    Real w_c(unit = "rad/s") "Twist rate";
+    Real tau_c(unit = "N.m") "Output torque driving the drive shaft";
+    Real E_stored(unit = "J") "Elastic energy of the compliance";
+    Real P_loss(unit = "W") "Dissipated power";
+  equation
+    phi_c = (flange_a.phi - support.phi) / ratio + support.phi - flange_b.phi;
+    w_c = (der(flange_a.phi) - support.w) / ratio + support.w - der(flange_b.phi);
+    tau_c = k * phi_c + d * w_c;
+    flange_b.tau = -tau_c;
+    flange_a.tau = tau_c / ratio;
+    support.tau = -(flange_a.tau + flange_b.tau);
+    E_stored = 0.5 * k * phi_c ^ 2;
+    P_loss = d * w_c ^ 2;
+  end PlanetaryGear;
+
+  model Hammer "CSS hammer: rotational inertia and axial mass; carries the ball grooves and the two jaws; states 1-6b"
+    extends ImpactWrench.Interfaces.PartialTwoFlanges;
+    parameter Real J(unit = "kg.m2", min = 0) = 1.0e-4 "Hammer mass moment of inertia (physics.md: order 1e-4)";
+    parameter Real m(unit = "kg", min = 0) = 0.3 "Hammer mass (estimate)";
+    parameter Real phi_start(unit = "rad") = 0 "Start angle";
+    ImpactWrench.Interfaces.TFlange_a flange_t "Axial flange (hammer axial travel, 0 = fully engaged)";
+    Real phi(unit = "rad", start = phi_start, fixed = true) "Hammer angle";
+    Real w(unit = "rad/s", start = 0, fixed = true) "Hammer angular velocity";
+    Real x(unit = "m", start = 0, fixed = true) "Axial travel away from the anvil";
+    Real v(unit = "m/s", start = 0, fixed = true) "Axial velocity";
+    Real E_stored(unit = "J") "Kinetic energy (rotation + axial)";
+  equation
+    phi = flange_a.phi;
+    phi = flange_b.phi;
+    x = flange_t.s;
+    w = der(phi);
+    v = der(x);
+    J * der(w) = flange_a.tau + flange_b.tau;
+    m * der(v) = flange_t.f;
+    E_stored = 0.5 * J * w ^ 2 + 0.5 * m * v ^ 2;
+  end Hammer;
+
+  model BallCam "WSP ball - V-groove (drive shaft groove, ball, hammer groove): relative rotation <-> axial hammer travel, compliant unilateral ball contact; states 1, 4, 5, 6a, 6b"
+    parameter Real lead(unit = "m/rad", min = 0) = 4.0e-3 "Axial travel per radian of relative rotation (groove radius x tan(helix angle), estimate)";
+    parameter Real eps(unit = "rad", min = 1e-6) = 0.02 "Rounding of the V bottom (ball radius in the groove bottom)";
+    parameter Real k(unit = "N/m", min = 0) = 5e7 "Ball contact stiffness (both balls, estimate)";
+    parameter Real c(unit = "s/m", min = 0) = 0.05 "Hunt-Crossley damping coefficient of the ball contact (estimate)";
+    ImpactWrench.Interfaces.Flange_a flange_a "Drive shaft (rotational)";
+    ImpactWrench.Interfaces.Flange_b flange_b "Hammer (rotational)";
+    ImpactWrench.Interfaces.TFlange_b flange_t "Hammer (axial)";
+    ImpactWrench.Interfaces.TSupport support_t "Drive shaft (axial, fixed in the housing)";
+    Real dphi(unit = "rad") "Rotation of the drive shaft relative to the hammer";
+    Real dw(unit = "rad/s") "Relative angular velocity";
+    Real x(unit = "m") "Axial hammer travel";
+    Real v(unit = "m/s") "Axial hammer velocity";
+    Real g(unit = "m") "Groove-defined axial position of the ball seat";
+    Real gp(unit = "m/rad") "d g / d dphi (signed lead)";
+    Real delta(unit = "m") "Ball contact penetration";
+    Real ddelta(unit = "m/s") "Penetration rate";
+    Real f_el(unit = "N") "Elastic ball force";
+    Real f(unit = "N") "Ball contact force (>= 0, pushes the hammer back)";
+    Real E_stored(unit = "J") "Elastic energy";
+    Real P_loss(unit = "W") "Dissipated power";
+  equation
+    dphi = flange_a.phi - flange_b.phi;
+    dw = der(dphi);
+    x = flange_t.s - support_t.s;
+    v = der(x);
+    g = lead * (sqrt(dphi ^ 2 + eps ^ 2) - eps);
+    gp = lead * dphi / sqrt(dphi ^ 2 + eps ^ 2);
+    delta = g - x;
+    ddelta = gp * dw - v;
+    f_el = k * max(delta, 0);
+    f = max(0, f_el * (1 + 1.5 * c * ddelta));
+    flange_a.tau = f * gp;
+    flange_b.tau = -f * gp;
+    flange_t.f = -f;
+    support_t.f = f;
+    E_stored = 0.5 * k * max(delta, 0) ^ 2;
+    P_loss = (f - f_el) * ddelta;
+  end BallCam;
+
+  model HammerSpring "CSS preloaded axial spring between gear carrier and hammer (WSP spring seats): pushes the hammer towards the anvil; stores energy in 4, 5, releases it in 1"
+    extends ImpactWrench.Interfaces.PartialTranslationalCompliant;
+    parameter Real F0(unit = "N", min = 0) = 200 "Preload at zero hammer travel (tuned)";
+    parameter Real k(unit = "N/m", min = 0) = 4e4 "Spring rate (tuned)";
+    parameter Real c(unit = "N.s/m", min = 0) = 20 "Spring and guidance damping (estimate)";
+  equation
+    f = F0 + k * s_rel + c * v_rel;
+    E_stored = F0 * s_rel + 0.5 * k * s_rel ^ 2;
+    P_loss = c * v_rel ^ 2;
+  end HammerSpring;
+
+  model JawContact "WSP hammer jaws - anvil jaws (two pairs, 180 deg apart): jaw-face impact (3a edge, 3b partial, 3c full, 4 recoil) and jaw-top friction contact in jump-over (6a); no contact in 6b, 1, 2"
+    constant Real pi = 3.141592653589793;
+    parameter Real r(unit = "m", min = 0) = 0.018 "Effective contact radius of the jaw faces (estimate)";
+    parameter Real h(unit = "m", min = 0) = 4.0e-3 "Jaw height = full engagement depth (estimate)";
+    parameter Real beta(unit = "rad", min = 0, max = 3.14159) = 1.75 "Sum of hammer and anvil jaw angular widths (overlap range, estimate)";
+    parameter Real phi_gap0(unit = "rad") = 1.2 "Free angle between hammer jaw face and anvil jaw face at zero angles";
+    parameter Real k(min = 0) = 4e10 "Hunt-Crossley stiffness at full engagement of the jaw faces, N/m^n (tuned)";
+    parameter Real n(min = 1) = 1.5 "Hunt-Crossley exponent (1.5 crowned faces, 1 flat)";
+    parameter Real c(unit = "s/m", min = 0) = 0.3 "Hunt-Crossley damping coefficient (tuned)";
+    parameter Real mu_top(min = 0) = 0.15 "Friction coefficient on the anvil top in jump-over 6a (estimate)";
+    parameter Real w_reg(unit = "rad/s", min = 1e-6) = 0.5 "Regularisation speed of the top friction";
+    parameter Boolean jaw_edge_contact = false "Effect jaw_edge_contact: stiffness and effective engagement drop when the jaws overlap only partly (3a/3b)";
+    parameter Real edge_chamfer(unit = "m", min = 0) = 0.5e-3 "jaw_edge_contact: engagement lost at chamfered/rounded jaw edges";
+    parameter Real edge_exponent(min = 0) = 1.0 "jaw_edge_contact: extra exponent of the engagement in the stiffness";
+    final parameter Real K = k / h "Stiffness per unit engagement (N/m^(n+1))";
+    final parameter Real e_w = (beta + pi) / 2 "Wrap point of the nearest-face offset (inside the free gap)";
+    ImpactWrench.Interfaces.Flange_a flange_a "Hammer jaws (rotational)";
+    ImpactWrench.Interfaces.Flange_b flange_b "Anvil jaws (rotational)";
+    ImpactWrench.Interfaces.TFlange_a flange_t "Hammer (axial)";
+    ImpactWrench.Interfaces.TSupport support_t "Anvil (axial, fixed in the housing)";
+    Real theta(unit = "rad") "Hammer angle relative to the anvil";
+    Real w_rel(unit = "rad/s") "Hammer angular velocity relative to the anvil";
+    Real e(unit = "rad") "Angle of the hammer jaw face past the nearest anvil jaw face";
+    Real x(unit = "m") "Axial hammer travel";
+    Real v(unit = "m/s") "Axial hammer velocity";
+    Real d_t(unit = "m") "Penetration across the front jaw faces";
+    Real d_b(unit = "m") "Penetration across the back jaw faces";
+    Real d_z(unit = "m") "Engagement depth = jaw height - axial travel";
+    Real a_e(unit = "m") "Effective engagement (jaw_edge_contact)";
+    Real S(unit = "m") "Engagement factor of the face stiffness";
+    Real dS "d S / d d_z";
+    Real o(unit = "m") "Angular overlap on the anvil top (arc length)";
+    Real f_front_el(unit = "N");
+    Real f_front(unit = "N") "Front face normal force (>= 0)";
+    Real f_back_el(unit = "N");
+    Real f_back(unit = "N") "Back face normal force (>= 0)";
+    Real f_top_el(unit = "N");
+    Real f_top(unit = "N") "Anvil-top contact force (>= 0)";
+    Real f_edge(unit = "N") "Tangential force of the top-contact potential at the edge";
+    Real tau_fric(unit = "N.m") "Friction torque on the anvil top (on the anvil)";
+    Real tau_c(unit = "N.m") "Contact torque acting on the anvil";
+    Real f_ax(unit = "N") "Axial contact force on the hammer (+ pushes it back)";
+    Real E_stored(unit = "J") "Contact energy";
+    Real P_loss(unit = "W") "Dissipated power";
+  equation
+    theta = flange_a.phi - flange_b.phi;
+    w_rel = der(theta);
+    e = theta - phi_gap0 - pi * floor((theta - phi_gap0 - e_w) / pi + 1);
+    x = flange_t.s - support_t.s;
+    v = der(x);
+    d_t = r * e;
+    d_b = r * (beta - e);
+    d_z = h - x;
+    a_e = max(d_z - edge_chamfer, 0);
+    S = if jaw_edge_contact then a_e * (a_e / (h - edge_chamfer)) ^ edge_exponent else d_z;
+    dS = if jaw_edge_contact then (1 + edge_exponent) * (a_e / (h - edge_chamfer)) ^ edge_exponent else 1;
+    o = min(d_t, d_b);
+    f_front_el = K * S * max(d_t, 0) ^ n;
+    f_front = max(0, f_front_el * (1 + 1.5 * c * r * w_rel));
+    f_back_el = K * S * max(d_b, 0) ^ n;
+    f_back = max(0, f_back_el * (1 - 1.5 * c * r * w_rel));
+    f_top_el = K * max(o, 0) * max(d_z, 0) ^ n;
+    f_top = max(0, f_top_el * (1 - 1.5 * c * v));
+    f_edge = K * max(d_z, 0) ^ (n + 1) / (n + 1);
+    tau_fric = mu_top * f_top * r * tanh(w_rel / w_reg);
+    tau_c = if e > 0 and e < beta and d_z > 0 then (if d_z < d_t and d_z < d_b then (if d_t < d_b then r * f_edge else -r * f_edge) + tau_fric else (if d_t < d_b then r * f_front else -r * f_back)) else 0;
+    f_ax = if e > 0 and e < beta and d_z > 0 then (if d_z < d_t and d_z < d_b then f_top else (if d_t < d_b then K * dS * max(d_t, 0) ^ (n + 1) / (n + 1) else K * dS * max(d_b, 0) ^ (n + 1) / (n + 1))) else 0;
+    E_stored = if e > 0 and e < beta and d_z > 0 then (if d_z < d_t and d_z < d_b then K * max(o, 0) * max(d_z, 0) ^ (n + 1) / (n + 1) else (if d_t < d_b then K * S * max(d_t, 0) ^ (n + 1) / (n + 1) else K * S * max(d_b, 0) ^ (n + 1) / (n + 1))) else 0;
+    P_loss = if e > 0 and e < beta and d_z > 0 then (if d_z < d_t and d_z < d_b then (-(f_top - f_top_el) * v + tau_fric * w_rel) else (if d_t < d_b then (f_front - f_front_el) * r * w_rel else -(f_back - f_back_el) * r * w_rel)) else 0;
+    flange_b.tau = -tau_c;
+    flange_a.tau = tau_c;
+    flange_t.f = -f_ax;
+    support_t.f = f_ax;
+  end JawContact;
+
+  model Anvil "CSS anvil / output shaft: jaws to square drive; rigid, or with its torsional mode (effect anvil_torsion_mode); states 3a-3c, 4, 6a (loaded), all"
+    parameter Real J(unit = "kg.m2", min = 0) = 2e-5 "Total anvil mass moment of inertia (estimate)";
+    parameter Boolean anvil_torsion_mode = false "Effect anvil_torsion_mode: anvil split into jaw and square-drive inertias joined by its torsional stiffness";
+    parameter Real jaw_fraction(min = 0, max = 1) = 0.6 "anvil_torsion_mode: fraction of J at the jaw end";
+    parameter Real k_t(unit = "N.m/rad", min = 0) = 3e4 "anvil_torsion_mode: torsional stiffness of the anvil shaft (estimate)";
+    parameter Real d_t(unit = "N.m.s/rad", min = 0) = 0.05 "anvil_torsion_mode: material damping of the anvil shaft";
+    parameter Real phi_start(unit = "rad") = 0 "Start angle";
+    final parameter Real J1 = if anvil_torsion_mode then jaw_fraction * J else J "Inertia moving with the jaws";
+    final parameter Real J2 = (1 - jaw_fraction) * J "Inertia of the square-drive end (torsion mode)";
+    ImpactWrench.Interfaces.Flange_a flange_a "Anvil jaws";
+    ImpactWrench.Interfaces.Flange_b flange_b "Anvil square drive (socket side)";
+    Real phi(unit = "rad", start = phi_start, fixed = true) "Angle of the jaw end";
+    Real w(unit = "rad/s", start = 0, fixed = true) "Angular velocity of the jaw end";
+    Real phi2(unit = "rad", start = phi_start, fixed = true) "Angle of the square-drive end (follows phi through k_t; fed back only with anvil_torsion_mode)";
+    Real w2(unit = "rad/s", start = 0, fixed = true) "Angular velocity of the square-drive end";
+    Real tau_t(unit = "N.m") "Torque in the anvil shaft (torsion mode)";
+    Real E_stored(unit = "J") "Kinetic (+ elastic) energy";
+  equation
+    phi = flange_a.phi;
+    flange_b.phi = if anvil_torsion_mode then phi2 else phi;
+    w = der(phi);
+    w2 = der(phi2);
+    tau_t = k_t * (phi2 - phi) + d_t * (w2 - w);
+    J1 * der(w) = flange_a.tau + (if anvil_torsion_mode then tau_t else flange_b.tau);
+    J2 * der(w2) = (if anvil_torsion_mode then flange_b.tau else 0) - tau_t;
+    E_stored = if anvil_torsion_mode then 0.5 * J1 * w ^ 2 + 0.5 * J2 * w2 ^ 2 + 0.5 * k_t * (phi2 - phi) ^ 2 else 0.5 * J1 * w ^ 2;
+  end Anvil;
+
+  partial model PartialSocket "CSS socket with WSP socket drive (anvil square / bolt hex): torsional spring-damper, optional angular clearance (effect socket_backlash); states 3a-3c, 4"
+    parameter Real k(unit = "N.m/rad", min = 0) = 15000 "Torsional stiffness of socket and drive (tuned)";
+    parameter Real d(unit = "N.m.s/rad", min = 0) = 1.0 "Torsional damping of socket and drive (tuned)";
+    parameter Boolean socket_backlash = false "Effect socket_backlash: angular clearance in the socket drive";
+    parameter Real b(unit = "rad", min = 0) = 0.02 "socket_backlash: total angular clearance";
+    parameter Real phi_damp(unit = "rad", min = 1e-9) = 1e-4 "socket_backlash: twist over which the damping fades in after contact";
+    final parameter Real b_half = if socket_backlash then b / 2 else 0;
+    Real phi_tw(unit = "rad") "Twist anvil minus joint side";
+    Real w_tw(unit = "rad/s") "Twist rate";
+    Real phi_c(unit = "rad") "Elastic twist (clearance removed)";
+    Real cf "Damping engagement factor";
+    Real tau_s(unit = "N.m") "Torque the socket applies to the joint";
+    Real E_stored(unit = "J") "Elastic energy";
+    Real P_loss(unit = "W") "Dissipated power";
+  equation
+    phi_c = phi_tw - max(min(phi_tw, b_half), -b_half);
+    cf = if socket_backlash then min(1, abs(phi_c) / phi_damp) else 1;
+    tau_s = k * phi_c + d * cf * w_tw;
+    E_stored = 0.5 * k * phi_c ^ 2;
+    P_loss = d * cf * w_tw ^ 2;
+  end PartialSocket;
+
+  model Socket "CSS socket between anvil flange and joint flange (WSP socket drive); states 3a-3c, 4"
+    extends ImpactWrench.Components.PartialSocket;
+    extends ImpactWrench.Interfaces.PartialTwoFlanges;
+  equation
+    phi_tw = flange_a.phi - flange_b.phi;
+    w_tw = der(phi_tw);
+    flange_a.tau = tau_s;
+    flange_b.tau = -tau_s;
+  end Socket;
+
+  model SocketOnInput "CSS socket whose joint side is given by signals (FMU boundary to the joint, C nut/bolt side); states 3a-3c, 4"
+    extends ImpactWrench.Components.PartialSocket;
+    ImpactWrench.Interfaces.Flange_a flange_a "Anvil square drive";
+    input Real phi_b(unit = "rad") "Joint-side angle";
+    input Real w_b(unit = "rad/s") "Joint-side angular velocity";
+  equation
+    phi_tw = flange_a.phi - phi_b;
+    w_tw = der(flange_a.phi) - w_b;
+    flange_a.tau = tau_s;
+  end SocketOnInput;
+
+  model BarImpedance "CSS torsional Hopkinson measuring bar (C clamp beyond): wave impedance Z = rho c Ip acting like a damper until reflections return; states 3a-3c, 4, 6a"
+    constant Real pi = 3.141592653589793;
+    parameter Real d_bar(unit = "m", min = 0) = 0.033 "Bar diameter (tuned)";
+    parameter Real rho(unit = "kg/m3", min = 0) = 7850 "Density (steel)";
+    parameter Real G(unit = "Pa", min = 0) = 80e9 "Shear modulus (steel)";
+    final parameter Real Ip(unit = "m4") = pi * d_bar ^ 4 / 32 "Polar area moment";
+    final parameter Real Z(unit = "N.m.s/rad") = rho * sqrt(G / rho) * Ip "Torsional wave impedance";
+    ImpactWrench.Interfaces.Flange_a flange "Bar end";
+    Real w(unit = "rad/s") "Bar end angular velocity";
+    Real tau(unit = "N.m") "Torque transmitted into the bar";
+    Real P_loss(unit = "W") "Power carried away by the torsional wave";
+  equation
+    w = der(flange.phi);
+    tau = Z * w;
+    flange.tau = tau;
+    P_loss = tau * w;
+  end BarImpedance;
+
+  model ThreadedJoint "Bolted joint after Japing et al. / ISO 16047: WSP thread (bolt-nut), WSP head (bolt head-washer), CSS bolt shank and clamped parts in series; effects thread_friction_preload, stribeck_thread, head_misalignment; states 3a-3c (rotation), 4-6b (sticking)"
+    constant Real pi = 3.141592653589793;
+    parameter Real P(unit = "m") = 1.5e-3 "Thread pitch (M10)";
+    parameter Real d2(unit = "m") = 9.026e-3 "Pitch diameter (M10)";
+    parameter Real D_Km(unit = "m") = 12.8e-3 "Effective head friction diameter (d_w + d_h)/2 (physics.md)";
+    parameter Real mu_G(min = 0) = 0.0923 "Thread friction coefficient, static = sliding (paper)";
+    parameter Real mu_K(min = 0) = 0.12 "Head friction coefficient (estimate)";
+    parameter Real d_thread(unit = "N.m.s/rad", min = 0) = 0.6 "Viscous thread friction (paper)";
+    parameter Real d_head(unit = "N.m.s/rad", min = 0) = 0 "Viscous head friction (estimate)";
+    parameter Real w_reg(unit = "rad/s", min = 1e-9) = 0.1 "Regularisation speed of the Coulomb friction";
+    parameter Real k_b(unit = "N/m", min = 0) = 2.5e8 "Axial bolt stiffness (M10 8.8, estimate)";
+    parameter Real k_p(unit = "N/m", min = 0) = 5.0e8 "Axial stiffness of clamped parts and force ring (estimate)";
+    parameter Boolean thread_friction_preload = false "Effect thread_friction_preload: mu_G rises with preload to a steady level";
+    parameter Real tfp_rise(min = -1) = 0.3 "thread_friction_preload: relative rise of mu_G at high preload";
+    parameter Real tfp_F(unit = "N", min = 1) = 1.0e4 "thread_friction_preload: preload scale of the rise";
+    parameter Boolean stribeck_thread = false "Effect stribeck_thread: Stribeck peak of mu_G at low sliding speed";
+    parameter Real stribeck_peak(min = 0) = 0.6 "stribeck_thread: breakaway excess of mu_G";
+    parameter Real stribeck_w(unit = "rad/s", min = 1e-6) = 3.0 "stribeck_thread: Stribeck speed";
+    parameter Boolean head_misalignment = false "Effect head_misalignment: bearing face not perpendicular, joint stiffens progressively";
+    parameter Real mis_phi(unit = "rad", min = 1e-6) = 0.1 "head_misalignment: rotation over which the full stiffness builds up";
+    final parameter Real k_ser(unit = "N/m") = k_b * k_p / (k_b + k_p) "Bolt and clamped parts in series";
+    final parameter Real kF(unit = "N/rad") = P / (2 * pi) * k_ser "Preload per rotation after snug";
+    ImpactWrench.Interfaces.Flange_a flange "Bolt head (socket side)";
+    Real phi(unit = "rad") "Rotation after snug";
+    Real w(unit = "rad/s") "Bolt angular velocity";
+    Real phi_p(unit = "rad") "Effective preload rotation";
+    Real F(unit = "N") "Preload";
+    Real mu_G_eff "Effective thread friction coefficient";
+    Real tau_pitch(unit = "N.m") "Pitch (preload) part of the thread torque";
+    Real thread_torque(unit = "N.m") "Thread torque (measured on the nut side)";
+    Real head_torque(unit = "N.m") "Head friction torque";
+    Real tau(unit = "N.m") "Total torque at the bolt head";
+    Real E_stored(unit = "J") "Elastic energy of bolt and clamped parts";
+    Real P_loss(unit = "W") "Friction power";
+  equation
+    phi = flange.phi;
+    w = der(phi);
+    phi_p = if head_misalignment then max(phi, 0) - mis_phi * (1 - exp(-max(phi, 0) / mis_phi)) else max(phi, 0);
+    F = kF * phi_p;
+    mu_G_eff = mu_G * (if thread_friction_preload then 1 + tfp_rise * (1 - exp(-F / tfp_F)) else 1) * (if stribeck_thread then 1 + stribeck_peak * exp(-(w / stribeck_w) ^ 2) else 1);
+    tau_pitch = F * P / (2 * pi);
+    thread_torque = tau_pitch + F * 0.58 * d2 * mu_G_eff * tanh(w / w_reg) + d_thread * w;
+    head_torque = F * mu_K * D_Km / 2 * tanh(w / w_reg) + d_head * w;
+    tau = thread_torque + head_torque;
+    flange.tau = tau;
+    E_stored = P / (2 * pi) * kF * (if head_misalignment then max(phi, 0) ^ 2 / 2 - mis_phi * max(phi, 0) + mis_phi ^ 2 * (1 - exp(-max(phi, 0) / mis_phi)) else max(phi, 0) ^ 2 / 2);
+    P_loss = (tau - tau_pitch) * w;
+  end ThreadedJoint;
+
+  model JointRate "ISO 5393 test joint (WSP thread/head lumped, CSS joint rate): torque rises linearly after snug to the target torque at theta_target; elastic share alpha, rest friction; states 3a-3c, 4-6b"
+    constant Real pi = 3.141592653589793;
+    parameter Real T_target(unit = "N.m", min = 0) = 200 "Target torque (estimate)";
+    parameter Real theta_target(unit = "rad", min = 1e-6) = pi / 6 "Rotation after snug to reach T_target (hard 30 deg, soft 720 deg)";
+    parameter Real alpha(min = 0, max = 1) = 0.2 "Elastic (back-driving) share of the joint torque";
+    parameter Real d(unit = "N.m.s/rad", min = 0) = 0.1 "Viscous friction";
+    parameter Real w_reg(unit = "rad/s", min = 1e-9) = 0.1 "Regularisation speed of the Coulomb friction";
+    final parameter Real k(unit = "N.m/rad") = T_target / theta_target "Joint rate";
+    ImpactWrench.Interfaces.Flange_a flange "Joint drive (bolt head)";
+    Real phi(unit = "rad") "Rotation after snug";
+    Real w(unit = "rad/s") "Angular velocity";
+    Real T_j(unit = "N.m") "Quasi-static joint torque k * rotation";
+    Real tau(unit = "N.m") "Torque at the joint drive";
+    Real E_stored(unit = "J") "Elastic energy";
+    Real P_loss(unit = "W") "Friction power";
+  equation
+    phi = flange.phi;
+    w = der(phi);
+    T_j = k * max(phi, 0);
+    tau = T_j * (alpha + (1 - alpha) * tanh(w / w_reg)) + d * w;
+    flange.tau = tau;
+    E_stored = 0.5 * alpha * k * max(phi, 0) ^ 2;
+    P_loss = (tau - alpha * T_j) * w;
+  end JointRate;
+
+end Components;

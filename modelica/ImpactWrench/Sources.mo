@@ -1,0 +1,41 @@
+within ImpactWrench;
+package Sources "Drives: C motor/battery and signal-driven torque sources"
+
+  model BrushlessMotor "C motor/battery: brushless motor with a linear torque-speed line; no-load speed = power level, scaled by the battery voltage (effect battery_sag); acts in all states, load peaks in 4, 5"
+    constant Real pi = 3.141592653589793;
+    parameter Real n0_rpm(unit = "rev/min", min = 0) = 12000 "No-load speed = power level: slow 10000, medium 12000, fast 16000 (paper)";
+    parameter Real U_bat(unit = "V", min = 0) = 21.6 "Battery voltage (estimate: 22 V class pack)";
+    parameter Real U_nom(unit = "V", min = 1e-6) = 21.6 "Voltage at which n0_rpm holds";
+    parameter Real d_m(unit = "N.m.s/rad", min = 0) = 1.2e-3 "Slope of the torque-speed line (stall torque / no-load speed, estimate)";
+    parameter Real tau_max(unit = "N.m", min = 0) = 100 "Current-limit torque (default: inactive)";
+    parameter Boolean battery_sag = false "Effect battery_sag: voltage falls with the energy drawn from the battery";
+    parameter Real sag_V_per_kJ(unit = "V/kJ", min = 0) = 20 "battery_sag: voltage drop per kJ drawn";
+    ImpactWrench.Interfaces.Flange_b flange "Rotor";
+    ImpactWrench.Interfaces.Support support "Stator (housing)";
+    Real E_drawn(unit = "J", start = 0, fixed = true) "Electrical energy drawn from the battery";
+    Real U(unit = "V") "Effective supply voltage";
+    Real w0(unit = "rad/s") "No-load speed at U";
+    Real w_rel(unit = "rad/s") "Rotor speed relative to the stator";
+    Real tau_m(unit = "N.m") "Motor torque";
+    Real P_el(unit = "W") "Electrical power";
+    Real P_loss(unit = "W") "Motor loss (copper), P_el - mechanical power";
+  equation
+    w_rel = der(flange.phi) - support.w;
+    U = U_bat - (if battery_sag then sag_V_per_kJ * E_drawn / 1000 else 0);
+    w0 = n0_rpm * 2 * pi / 60 * U / U_nom;
+    tau_m = min(d_m * (w0 - w_rel), tau_max);
+    P_el = tau_m * w0;
+    der(E_drawn) = P_el;
+    P_loss = tau_m * (w0 - w_rel);
+    flange.tau = -tau_m;
+    support.tau = tau_m;
+  end BrushlessMotor;
+
+  model TorqueInput "C joint boundary: torque given by a signal (e.g. the socket torque from the tool FMU) drives the flange; all states"
+    input Real tau(unit = "N.m") "Driving torque";
+    ImpactWrench.Interfaces.Flange_b flange "Driven flange";
+  equation
+    flange.tau = -tau;
+  end TorqueInput;
+
+end Sources;
