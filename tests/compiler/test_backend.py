@@ -120,6 +120,13 @@ def test_relations_become_event_indicators_with_frozen_modes() -> None:
     assert evaluate(ode, 0.0, [-2.0], [0.0], modes=[0.0])["f"] == 1.0
 
 
+def test_derivative_of_parameter_switched_variable_is_finite_both_ways() -> None:
+    ode = ode_for(LIB, "CompilerTests.ParameterSwitch")
+    assert ode.states == ["phi_h"]  # the pivot of phi depends on use_h: phi stays algebraic
+    assert evaluate(ode, 0.0, [0.3], [])["w"] == 0.0
+    assert evaluate(ode, 0.0, [0.3], [], p={"use_h": 1.0})["w"] == 2.0
+
+
 def test_unbalanced_model_names_the_unmatched() -> None:
     with pytest.raises(ModelError) as err:
         ode_for(MODELS / "BadModels", "BadModels.Unbalanced")

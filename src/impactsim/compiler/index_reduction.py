@@ -140,20 +140,35 @@ def pantelides(st: Structure, dae: Dae, max_passes: int = 10) -> None:
                              f"{[st.names[j] for j in sorted(cv)]})")
 
 
-def select_dummy_derivatives(st: Structure, rng_seed: int = 1) -> set[int]:
-    """Choose dummy derivatives level by level with a numerically nonsingular Jacobian."""
+def select_dummy_derivatives(st: Structure, params: dict[str, float] | None = None,
+                             rng_seed: int = 1) -> set[int]:
+    """Choose dummy derivatives level by level with a numerically nonsingular Jacobian.
+
+    The Jacobian is evaluated at the parameters' default values (variables at random values):
+    a pivot like `if use_effect then 1 else 0` is singular for the default `use_effect = false`
+    even though it is not structurally zero. Pivots independent of parameters are preferred, so
+    the choice stays valid when such a parameter is changed in the FMU.
+    """
+    params = params or {}
     dummies: set[int] = set()
     g = [i for i in range(len(st.eqs)) if st.eq_deriv[i] < 0 and st.eq_order[i] >= 1]
     cand = sorted({j for i in g for j in st.incidence[i] if st.deriv[j] < 0 and st.order[j] >= 1})
     rng = np.random.default_rng(rng_seed)
     while g:
-        # prefer making derivatives of variables the source did not differentiate dummy
-        cand.sort(key=lambda j: (st.source_state[st.base[j]], -len(st.names[j])))
-        jac = ca.jacobian(ca.vertcat(*[st.eqs[i] for i in g]), ca.vertcat(*[st.syms[j] for j in cand]))
+        rows = ca.vertcat(*[st.eqs[i] for i in g])
+
+        def constant_pivots(j: int) -> bool:
+            return bool(ca.jacobian(rows, st.syms[j]).is_constant())
+
+        # prefer constant pivots, then derivatives of variables the source did not differentiate
+        cand.sort(key=lambda j: (not constant_pivots(j), st.source_state[st.base[j]],
+                                 -len(st.names[j])))
+        jac = ca.jacobian(rows, ca.vertcat(*[st.syms[j] for j in cand]))
         syms = ca.symvar(jac)
-        if syms:  # a random point: structural zeros stay zero, generic values are nonsingular
+        if syms:  # structural zeros stay zero, generic values of variables are nonsingular
             f = ca.Function("dummy_jacobian", [ca.vertcat(*syms)], [jac])
-            num = np.array(f(rng.uniform(0.5, 1.5, len(syms))).full())
+            point = [params.get(s.name(), rng.uniform(0.5, 1.5)) for s in syms]
+            num = np.array(f(point).full())
         else:
             num = np.array(ca.DM(jac).full())
         chosen: list[int] = []

@@ -46,7 +46,13 @@ def to_ode(dae: Dae) -> Ode:
     n_aliases = eliminate_aliases(dae)
     st = build_structure(dae)
     pantelides(st, dae)
-    dummies = select_dummy_derivatives(st)
+    p_defaults = {q.name: float(q.default) for q in dae.tunable if q.default is not None}
+    if dae.calculated:
+        pc0 = ca.Function("pc0", [_vec([q.sym for q in dae.tunable])],
+                          [_vec([q.expr for q in dae.calculated])])(list(p_defaults.values()))
+        p_defaults.update(zip([q.name for q in dae.calculated],
+                              [float(v) for v in ca.DM(pc0).full().ravel()]))
+    dummies = select_dummy_derivatives(st, p_defaults)
     state_idx = [j for j in range(len(st.syms)) if st.deriv[j] >= 0 and st.deriv[j] not in dummies]
     unknown_idx = [j for j in range(len(st.syms)) if j not in set(state_idx)]
     pos = {j: k for k, j in enumerate(unknown_idx)}

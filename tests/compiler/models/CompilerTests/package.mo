@@ -166,4 +166,14 @@ package CompilerTests "Small models exercising one compiler feature each"
     contact_tau = contact.tau;
     w3 = i3.w;
   end OneSidedContact;
+  model ParameterSwitch "der() of a variable selected by a Boolean parameter"
+    parameter Boolean use_h = false "switch the housing angle on";
+    Real phi_h(start = 0, fixed = true) "housing angle";
+    Real phi "selected angle";
+    output Real w "der(phi)";
+  equation
+    der(phi_h) = 2;
+    phi = if use_h then phi_h else 0;
+    w = der(phi);
+  end ParameterSwitch;
 end CompilerTests;
