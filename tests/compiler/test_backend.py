@@ -85,7 +85,7 @@ def test_nonlinear_algebraic_loop_is_solved_by_newton() -> None:
     assert ode.n_nonlinear == 1
     for t in (0.0, 0.4, 2.0):
         v = evaluate(ode, t, [], [])
-        ref = brentq(lambda z: z**3 + z - 2 - math.sin(t), -5, 5, xtol=1e-15)
+        ref = brentq(lambda z, t=t: z**3 + z - 2 - math.sin(t), -5, 5, xtol=1e-15)
         assert v["z"] == pytest.approx(ref, abs=1e-12)
         assert v["y"] == pytest.approx(2 * ref, abs=1e-12)
 

@@ -49,7 +49,7 @@ def eliminate_aliases(dae: Dae) -> int:
 def _match_alias(
     dae: Dae, res: ca.SX, names: dict[str, ca.SX], param_syms: list[ca.SX]
 ) -> tuple[str, ca.SX] | None:
-    vs = [s for s in ca.symvar(res) if s.name() in names and not s.name() in dae.aliases]
+    vs = [s for s in ca.symvar(res) if s.name() in names and s.name() not in dae.aliases]
     others = [s for s in ca.symvar(res) if s.name() not in names]
     if not 1 <= len(vs) <= 2:
         return None

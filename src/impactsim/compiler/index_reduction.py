@@ -157,7 +157,7 @@ def select_dummy_derivatives(st: Structure, params: dict[str, float] | None = No
     while g:
         rows = ca.vertcat(*[st.eqs[i] for i in g])
 
-        def constant_pivots(j: int) -> bool:
+        def constant_pivots(j: int, rows: ca.SX = rows) -> bool:
             return bool(ca.jacobian(rows, st.syms[j]).is_constant())
 
         # prefer constant pivots, then derivatives of variables the source did not differentiate

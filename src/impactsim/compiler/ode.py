@@ -16,7 +16,6 @@ import casadi as ca
 from .aliases import eliminate_aliases
 from .blt import blt, check_matching, match
 from .dae import Dae
-from .errors import ModelError
 from .index_reduction import Structure, build_structure, pantelides, select_dummy_derivatives
 
 

@@ -26,7 +26,7 @@ def runtime_variables(model: CompiledModel) -> list[Variable]:
     """Solver settings and event indicators, placed after the model's own variables."""
     first = 1 + 2 * model.nx + model.nu + model.ny + model.np + model.npc + model.nw
     out = [
-        Variable("solver.rtol", "parameter", first, start=1e-8, unit="1",
+        Variable("solver.rtol", "parameter", first, start=1e-10, unit="1",
                  description="relative tolerance of the Co-Simulation solver (atol = rtol*nominal)"),
         Variable("solver.max_step", "parameter", first + 1, start=0.0, unit="s",
                  description="maximum step size of the Co-Simulation solver, 0 = no limit"),

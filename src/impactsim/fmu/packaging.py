@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import platform
 import shlex
+import shutil
 import subprocess
 import tempfile
 import xml.etree.ElementTree as ET
@@ -119,6 +120,15 @@ def _assemble(model: CompiledModel, fmi_version: int, tree: Path) -> None:
             doc.write_bytes(path.read_bytes())
 
 
+def _clean_tree(tree: Path) -> None:
+    """Remove what an earlier build left in a kept build directory (only the FMU's own parts)."""
+    tree.mkdir(parents=True, exist_ok=True)
+    for name in ("sources", "binaries", "documentation"):
+        if (tree / name).is_dir():
+            shutil.rmtree(tree / name)
+    (tree / "modelDescription.xml").unlink(missing_ok=True)
+
+
 def build_fmu(model: CompiledModel, fmi_version: int, out_path: Path,
               build_dir: Path | None = None) -> Path:
     """Build `out_path` (an FMI 2 or 3 FMU with ME and CS); `build_dir` keeps the unpacked tree."""
@@ -127,7 +137,7 @@ def build_fmu(model: CompiledModel, fmi_version: int, out_path: Path,
     with tempfile.TemporaryDirectory(prefix="impactsim-fmu-") as tmp:
         tree = Path(build_dir) if build_dir is not None else Path(tmp)
         if build_dir is not None:
-            tree.mkdir(parents=True, exist_ok=True)
+            _clean_tree(tree)
         _assemble(model, fmi_version, tree)
         fd, tmp_zip = tempfile.mkstemp(prefix=f".{out_path.name}.", suffix=".tmp",
                                        dir=out_path.parent)

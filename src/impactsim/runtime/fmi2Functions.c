@@ -10,7 +10,7 @@ typedef struct {
     fmi2ComponentEnvironment env;
 } Callbacks2;
 
-static void log2(void *env, const char *name, int status, const char *category, const char *msg)
+static void forward_log2(void *env, const char *name, int status, const char *category, const char *msg)
 {
     Callbacks2 *cb = (Callbacks2 *)env;
     if (cb && cb->logger) cb->logger(cb->env, name, (fmi2Status)status, category, "%s", msg);
@@ -49,7 +49,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         cb->logger = functions->logger;
         cb->env = functions->componentEnvironment;
     }
-    I = inst_new(instanceName, fmuGUID, fmuType == fmi2CoSimulation, cb, log2, loggingOn);
+    I = inst_new(instanceName, fmuGUID, fmuType == fmi2CoSimulation, cb, forward_log2, loggingOn);
     if (!I) {
         if (cb->logger)
             cb->logger(cb->env, instanceName, fmi2Error, "logStatusError",

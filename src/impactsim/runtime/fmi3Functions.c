@@ -11,7 +11,7 @@ typedef struct {
     fmi3InstanceEnvironment env;
 } Callbacks3;
 
-static void log3(void *env, const char *name, int status, const char *category, const char *msg)
+static void forward_log3(void *env, const char *name, int status, const char *category, const char *msg)
 {
     Callbacks3 *cb = (Callbacks3 *)env;
     (void)name;
@@ -50,7 +50,7 @@ static fmi3Instance instantiate(fmi3String name, fmi3String token, int is_cs, fm
     if (!cb) return NULL;
     cb->logger = logger;
     cb->env = env;
-    I = inst_new(name, token, is_cs, cb, log3, loggingOn);
+    I = inst_new(name, token, is_cs, cb, forward_log3, loggingOn);
     if (!I) {
         if (logger)
             logger(env, fmi3Error, "logStatusError",

@@ -11,6 +11,7 @@
 
 #define STATE_MAGIC 0x494d5331u /* "IMS1" */
 #define MAX_EVENT_ITER 100
+#define Z_HYST 1e-12 /* in units of z; see reported_indicator */
 
 static unsigned hash_token(const char *s)
 {
@@ -89,7 +90,7 @@ static int set_defaults(Instance *I)
     s->magic = STATE_MAGIC;
     s->token_hash = hash_token(mi->token);
     s->nbytes = nbytes;
-    s->solver_rtol = 1e-8;
+    s->solver_rtol = 1e-10; /* stiff contacts: torque = k * (difference of angles) */
     s->solver_max_step = 0.0;
     s->phase = PH_INSTANTIATED;
     if (mi->np) memcpy(I->p, mi->p_default, sizeof(double) * (size_t)mi->np);
@@ -299,6 +300,8 @@ int inst_eval(Instance *I)
     return eval_raw(I);
 }
 
+static double reported_indicator(const Instance *I, int i);
+
 /* ---- get / set -------------------------------------------------------------------------- */
 
 int inst_get(Instance *I, const unsigned *vr, size_t n, double *v, int type)
@@ -330,7 +333,7 @@ int inst_get(Instance *I, const unsigned *vr, size_t n, double *v, int type)
         case VK_LOCAL: v[k] = I->w[idx]; break;
         case VK_RTOL: v[k] = I->s->solver_rtol; break;
         case VK_MAXSTEP: v[k] = I->s->solver_max_step; break;
-        case VK_EVENT: v[k] = I->z[idx]; break;
+        case VK_EVENT: v[k] = reported_indicator(I, idx); break;
         default: return ST_ERROR;
         }
     }
@@ -455,12 +458,23 @@ int inst_get_derivatives(Instance *I, double *dx, size_t nx)
     return ST_OK;
 }
 
+/* The importer sees z shifted away from the current mode's side by a tiny hysteresis. An
+ * integrator may stop at a root where z is exactly 0; m = z > 0 would then keep the old mode
+ * and the crossing would be lost (CVODE also deactivates an indicator that is 0 at restart).
+ * With the shift, a reported value >= 0 (mode off) implies z >= Z_HYST > 0 and a value <= 0
+ * (mode on) implies z <= -Z_HYST < 0, so the mode update at the event always flips. */
+static double reported_indicator(const Instance *I, int i)
+{
+    return I->m[i] != 0.0 ? I->z[i] + Z_HYST : I->z[i] - Z_HYST;
+}
+
 int inst_get_event_indicators(Instance *I, double *z, size_t nz)
 {
     int rc;
+    size_t i;
     if (nz != (size_t)I->mi->nz) return ST_ERROR;
     if ((rc = inst_eval(I)) != ST_OK) return rc;
-    if (nz) memcpy(z, I->z, sizeof(double) * nz);
+    for (i = 0; i < nz; i++) z[i] = reported_indicator(I, (int)i);
     return ST_OK;
 }
 

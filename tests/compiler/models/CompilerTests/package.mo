@@ -9,7 +9,7 @@ package CompilerTests "Small models exercising one compiler feature each"
     parameter Real phi0(unit = "rad") = 0 "initial angle";
     Flange a "left flange";
     Flange b "right flange";
-    Real phi(start = phi0, fixed = true, unit = "rad") "angle";
+    Real phi(start = phi0, fixed = true, unit = "rad", nominal = 1e-3) "angle";
     Real w(start = 0, fixed = true, unit = "rad/s") "angular speed";
   equation
     phi = a.phi;

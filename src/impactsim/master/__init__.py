@@ -1,0 +1,86 @@
+"""Co-simulation master: couples FMUs by Jacobi, Gauss-Seidel or an adaptive communication step
+with rollback, or integrates them as one ODE (strong coupling, the reference).
+
+    from impactsim.master import SystemSpec, Connection, run
+    result = run(SystemSpec(fmus={...}, connections=[Connection.of("a.y", "b.u")],
+                            algorithm="adaptive", stop_time=0.5))
+"""
+
+from __future__ import annotations
+
+import time as _time
+from pathlib import Path
+from typing import Any
+
+from .adaptive import run_adaptive
+from .certificate import Certificate, certify
+from .connections import build_wiring
+from .coupling import Coupler
+from .errors import CoSimulationError
+from .fixed_step import Progress, run_fixed
+from .fmu_base import FmuBase
+from .fmu_slave import load_slave
+from .gauss_seidel import gauss_seidel_step
+from .jacobi import jacobi_step
+from .me_model import MeModel
+from .result import Recorder, Result
+from .spec import Connection, PowerBond, Settings, SystemSpec
+from .strong_coupling import StrongSystem, run_strong
+
+__all__ = ["Certificate", "CoSimulationError", "Connection", "PowerBond", "Result", "Settings",
+           "SystemSpec", "certify", "run"]
+
+_STEPPERS = {"jacobi": jacobi_step, "gauss_seidel": gauss_seidel_step}
+
+
+def _recorder(system: SystemSpec, fmus: dict[str, FmuBase]) -> Recorder:
+    refs = system.outputs or [f"{n}.{o}" for n, f in fmus.items() for o in f.outputs]
+    return Recorder(refs, {n: f.outputs for n, f in fmus.items()},
+                    read=lambda inst, vrs: fmus[inst].get_real(vrs),
+                    vr_of=lambda inst, var: fmus[inst].vr(var))
+
+
+def run(system: SystemSpec, *, progress: bool = False) -> Result:
+    """Simulate `system` from start_time to stop_time. Raises CoSimulationError if an FMU fails
+    (FMI error status, NaN/Inf), naming the FMU, the time and, where known, the variable."""
+    st = system.settings
+    wall0 = _time.perf_counter()
+    t0, t1 = system.start_time, system.stop_time
+    fmus: dict[str, Any] = {}
+    bar = Progress(progress, t0, t1, f"co-simulation ({system.algorithm})")
+    try:
+        for name, path in system.fmus.items():
+            params = system.parameters.get(name, {})
+            if system.algorithm == "strong":
+                fmus[name] = MeModel(name, Path(path), params, t0, t1)
+            else:
+                fmus[name] = load_slave(name, Path(path), system.kind(name), params, t0, t1,
+                                        rtol=st.solver_rtol, atol=st.solver_atol)
+        order = st.order if system.algorithm in ("gauss_seidel", "adaptive") else None
+        wiring = build_wiring(fmus, system.connections, order)
+        rec = _recorder(system, fmus)
+        if system.algorithm == "strong":
+            info = run_strong(StrongSystem(fmus, wiring), rec, t0, t1,
+                              st.output_interval or st.step, st.method, st.solver_rtol,
+                              st.solver_atol, bar)
+        else:
+            coupler = Coupler(fmus, wiring, t0, st.extrapolation, st.exchange == "consistent")
+            if system.algorithm == "adaptive":
+                info = run_adaptive(coupler, rec, t1, st, _STEPPERS[st.base], bar)
+            else:
+                info = run_fixed(coupler, rec, t1, st.step, _STEPPERS[system.algorithm],
+                                 st.power_bonds, bar)
+    finally:
+        bar.close()
+        for f in fmus.values():
+            f.close()
+    t, signals = rec.arrays()
+    extra = {k: v for k, v in info.items() if k not in ("macro_steps", "rejected_steps",
+                                                         "step_sizes", "error_estimates",
+                                                         "energy_residual")}
+    return Result(time=t, signals=signals, algorithm=system.algorithm,
+                  macro_steps=info["macro_steps"], wall_time=_time.perf_counter() - wall0,
+                  rejected_steps=info.get("rejected_steps", 0),
+                  step_sizes=info.get("step_sizes", t[1:] - t[:-1]),
+                  error_estimates=info.get("error_estimates", t[:0]),
+                  energy_residual=info.get("energy_residual", {}), info=extra)

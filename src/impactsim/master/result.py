@@ -1,0 +1,90 @@
+"""Recorded signals of a run, and the recorder that samples them at communication points."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .errors import CoSimulationError
+from .spec import split_ref
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+
+@dataclass
+class Result:
+    """Signals by 'instance.variable' on the common time grid `time`."""
+
+    time: np.ndarray
+    signals: dict[str, np.ndarray]
+    algorithm: str
+    macro_steps: int
+    wall_time: float
+    rejected_steps: int = 0
+    step_sizes: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    # adaptive: normalized error estimate of each accepted step (<= 1)
+    error_estimates: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    # energy residual summed over the run, per power bond ("effort src -> dst": J)
+    energy_residual: dict[str, float] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.signals[name]
+        except KeyError:
+            raise KeyError(f"no signal {name!r}; recorded: {sorted(self.signals)}") from None
+
+    def at(self, name: str, t: np.ndarray | float) -> np.ndarray:
+        """Linear interpolation of a signal, for comparisons on another grid."""
+        return np.interp(t, self.time, self[name])
+
+    def to_dataframe(self) -> pd.DataFrame:
+        import pandas as pd
+
+        return pd.DataFrame({"time": self.time, **self.signals})
+
+
+class Recorder:
+    """Samples signals; outputs come from the exchanged (consistent) values, any other variable
+    is read from the FMU."""
+
+    def __init__(self, refs: Sequence[str], outputs_of: Mapping[str, Sequence[str]],
+                 read: Callable[[str, list[int]], list[float]],
+                 vr_of: Callable[[str, str], int]) -> None:
+        self.refs = list(refs)
+        self._from_y: list[tuple[int, str, int]] = []
+        self._from_fmu: dict[str, tuple[list[int], list[int]]] = {}
+        for k, ref in enumerate(self.refs):
+            inst, var = split_ref(ref)
+            if inst not in outputs_of:
+                raise CoSimulationError(None, None, f"output signal {ref!r}: unknown instance")
+            if var in outputs_of[inst]:
+                self._from_y.append((k, inst, list(outputs_of[inst]).index(var)))
+            else:
+                ks, vrs = self._from_fmu.setdefault(inst, ([], []))
+                ks.append(k)
+                vrs.append(vr_of(inst, var))
+        self._read = read
+        self.t: list[float] = []
+        self.rows: list[np.ndarray] = []
+
+    def sample(self, t: float, y: Mapping[str, np.ndarray]) -> None:
+        row = np.empty(len(self.refs))
+        for k, inst, i in self._from_y:
+            row[k] = y[inst][i]
+        for inst, (ks, vrs) in self._from_fmu.items():
+            row[ks] = self._read(inst, vrs)
+        self.t.append(t)
+        self.rows.append(row)
+
+    def truncate(self, n: int) -> None:
+        del self.t[n:]
+        del self.rows[n:]
+
+    def arrays(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        data = np.array(self.rows).reshape(len(self.rows), len(self.refs))
+        return np.array(self.t), {r: data[:, k].copy() for k, r in enumerate(self.refs)}

@@ -1,0 +1,6 @@
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "fmu"))
+
+from fmu_fixtures import fmu2, fmu3, fmu_any  # noqa: E402, F401
