@@ -10,7 +10,8 @@ typedef struct {
     fmi2ComponentEnvironment env;
 } Callbacks2;
 
-static void forward_log2(void *env, const char *name, int status, const char *category, const char *msg)
+static void forward_log2(void *env, const char *name, int status, const char *category,
+                         const char *msg)
 {
     Callbacks2 *cb = (Callbacks2 *)env;
     if (cb && cb->logger) cb->logger(cb->env, name, (fmi2Status)status, category, "%s", msg);
@@ -229,8 +230,8 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
     return fmi2OK;
 }
 
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
-                                 size_t size)
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
+                                 fmi2Byte serializedState[], size_t size)
 {
     CHECK(c);
     return (fmi2Status)inst_state_serialize(INST, FMUstate, (unsigned char *)serializedState,
@@ -287,8 +288,10 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
     return fmi2OK;
 }
 
-fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
-                                       fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation)
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
+                                       fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode,
+                                       fmi2Boolean *terminateSimulation)
 {
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK(c && enterEventMode && terminateSimulation);
