@@ -23,7 +23,9 @@ fmus: $(STAMP)
 
 test: fmus
 	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/python -m pytest -q -n $(JOBS) tests
+	$(BIN)/python -m pytest -q -n $(JOBS) tests --ignore=tests/runtime
+	# serial: error-path tests of the runtime crashed inside xdist workers (issue #2, open)
+	$(BIN)/python -m pytest -q tests/runtime
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
