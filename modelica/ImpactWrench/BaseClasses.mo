@@ -45,6 +45,8 @@ package BaseClasses "Partial assemblies shared by the FMU models and the combine
     jaw_torque = jaws.tau_c;
     top_force = if jaws.e > 0 and jaws.e < jaws.beta and jaws.d_z > 0 and jaws.d_z < jaws.d_t and jaws.d_z < jaws.d_b then jaws.f_top else 0;
     spring_force = spring.f;
+    spring.n_pass = jaws.N_pass;
+    cam.n_pass = jaws.N_pass;
   end PartialHammerMechanism;
 
   partial model PartialJoint "Joint seen from the socket: C nut/bolt side with a drive inertia; input drive_tau, outputs drive_phi, drive_w, measured_torque; C&C2 states 3a-6b"

@@ -100,10 +100,24 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     parameter Real eps(unit = "rad", min = 1e-6) = 0.02 "Rounding of the V bottom (ball radius in the groove bottom)";
     parameter Real k(unit = "N/m", min = 0) = 5e7 "Ball contact stiffness (both balls, estimate)";
     parameter Real c(unit = "s/m", min = 0) = 0.05 "Hunt-Crossley damping coefficient of the ball contact (estimate)";
+    parameter Real mu_ball(min = 0) = 0 "Ball-groove friction (rolling resistance and sliding of the balls), per unit ball force (0 = frictionless base model; estimate)";
+    parameter Real r_groove(unit = "m", min = 0) = 0.012 "Groove radius: lever arm of the ball friction (estimate)";
+    parameter Real w_reg(unit = "rad/s", min = 1e-9) = 0.5 "Regularisation speed of the ball friction";
+    parameter Real scatter_mu(min = 0) = 0 "Scatter: log-normal sigma of the per-passage ball friction factor exp(scatter_mu*g) (acts only with mu_ball > 0)";
+    parameter Real scatter_f1 = 0.1601 "Scatter: frequency of harmonic 1 of the passage sequence, cycles per jaw passage";
+    parameter Real scatter_f2 = 0.3077 "Scatter: frequency of harmonic 2, cycles per jaw passage";
+    parameter Real scatter_f3 = 0.4289 "Scatter: frequency of harmonic 3, cycles per jaw passage";
+    parameter Real scatter_phase1(unit = "rad") = 0 "Scatter: phase of harmonic 1 (Monte Carlo draw, uniform 0..2 pi)";
+    parameter Real scatter_phase2(unit = "rad") = 0 "Scatter: phase of harmonic 2 (Monte Carlo draw)";
+    parameter Real scatter_phase3(unit = "rad") = 0 "Scatter: phase of harmonic 3 (Monte Carlo draw)";
+    constant Real pi = 3.141592653589793;
     ImpactWrench.Interfaces.Flange_a flange_a "Drive shaft (rotational)";
     ImpactWrench.Interfaces.Flange_b flange_b "Hammer (rotational)";
     ImpactWrench.Interfaces.TFlange_b flange_t "Hammer (axial)";
     ImpactWrench.Interfaces.TSupport support_t "Drive shaft (axial, fixed in the housing)";
+    input Real n_pass "Jaw passage index (bound by the assembly to jaws.N_pass)";
+    Real g_pass "Friction sequence of the current passage (zero mean, unit std over random phases)";
+    Real tau_f(unit = "N.m") "Ball friction torque (opposes the relative rotation)";
     Real dphi(unit = "rad") "Rotation of the drive shaft relative to the hammer";
     Real dw(unit = "rad/s") "Relative angular velocity";
     Real x(unit = "m") "Axial hammer travel";
@@ -127,23 +141,42 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     ddelta = gp * dw - v;
     f_el = k * max(delta, 0);
     f = max(0, f_el * (1 + 1.5 * c * ddelta));
-    flange_a.tau = f * gp;
-    flange_b.tau = -f * gp;
+    g_pass = sqrt(2 / 3) * (sin(2 * pi * scatter_f1 * n_pass + scatter_phase1) + sin(2 * pi * scatter_f2 * n_pass + scatter_phase2) + sin(2 * pi * scatter_f3 * n_pass + scatter_phase3));
+    tau_f = mu_ball * exp(scatter_mu * g_pass) * f * r_groove * tanh(dw / w_reg);
+    flange_a.tau = f * gp + tau_f;
+    flange_b.tau = -f * gp - tau_f;
     flange_t.f = -f;
     support_t.f = f;
     E_stored = 0.5 * k * max(delta, 0) ^ 2;
-    P_loss = (f - f_el) * ddelta;
+    P_loss = (f - f_el) * ddelta + tau_f * dw;
   end BallCam;
 
-  model HammerSpring "CSS preloaded axial spring between gear carrier and hammer (WSP spring seats): pushes the hammer towards the anvil; stores energy in 4, 5, releases it in 1"
+  model HammerSpring "CSS preloaded axial spring between gear carrier and hammer (WSP spring seats, hammer guidance on the drive shaft): pushes the hammer towards the anvil; stores energy in 4, 5, releases it in 1"
     extends ImpactWrench.Interfaces.PartialTranslationalCompliant;
+    constant Real pi = 3.141592653589793;
     parameter Real F0(unit = "N", min = 0) = 200 "Preload at zero hammer travel (tuned)";
     parameter Real k(unit = "N/m", min = 0) = 4e4 "Spring rate (tuned)";
     parameter Real c(unit = "N.s/m", min = 0) = 20 "Spring and guidance damping (estimate)";
+    parameter Real mu_guide(min = 0) = 0 "Coulomb friction of the hammer guidance and spring seats, per unit elastic spring force (0 = frictionless base model; estimate)";
+    parameter Real v_reg(unit = "m/s", min = 1e-9) = 0.01 "Regularisation speed of the guidance friction";
+    parameter Real scatter_mu(min = 0) = 0 "Scatter: log-normal sigma of the per-passage guidance friction factor exp(scatter_mu*g) (acts only with mu_guide > 0)";
+    parameter Real scatter_f1 = 0.1813 "Scatter: frequency of harmonic 1 of the passage sequence, cycles per jaw passage";
+    parameter Real scatter_f2 = 0.3229 "Scatter: frequency of harmonic 2, cycles per jaw passage";
+    parameter Real scatter_f3 = 0.4431 "Scatter: frequency of harmonic 3, cycles per jaw passage";
+    parameter Real scatter_phase1(unit = "rad") = 0 "Scatter: phase of harmonic 1 (Monte Carlo draw, uniform 0..2 pi)";
+    parameter Real scatter_phase2(unit = "rad") = 0 "Scatter: phase of harmonic 2 (Monte Carlo draw)";
+    parameter Real scatter_phase3(unit = "rad") = 0 "Scatter: phase of harmonic 3 (Monte Carlo draw)";
+    input Real n_pass "Jaw passage index (bound by the assembly to jaws.N_pass)";
+    Real g_pass "Friction sequence of the current passage (zero mean, unit std over random phases)";
+    Real f_el(unit = "N") "Elastic spring force";
+    Real f_fric(unit = "N") "Guidance friction force";
   equation
-    f = F0 + k * s_rel + c * v_rel;
+    g_pass = sqrt(2 / 3) * (sin(2 * pi * scatter_f1 * n_pass + scatter_phase1) + sin(2 * pi * scatter_f2 * n_pass + scatter_phase2) + sin(2 * pi * scatter_f3 * n_pass + scatter_phase3));
+    f_el = F0 + k * s_rel;
+    f_fric = mu_guide * exp(scatter_mu * g_pass) * abs(f_el) * tanh(v_rel / v_reg);
+    f = F0 + k * s_rel + c * v_rel + f_fric;
     E_stored = F0 * s_rel + 0.5 * k * s_rel ^ 2;
-    P_loss = c * v_rel ^ 2;
+    P_loss = c * v_rel ^ 2 + f_fric * v_rel;
   end HammerSpring;
 
   model JawContact "WSP hammer jaws - anvil jaws (two pairs, 180 deg apart): jaw-face impact (3a edge, 3b partial, 3c full, 4 recoil) and jaw-top friction contact in jump-over (6a); no contact in 6b, 1, 2"
@@ -160,6 +193,15 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     parameter Boolean jaw_edge_contact = false "Effect jaw_edge_contact: stiffness and effective engagement drop when the jaws overlap only partly (3a/3b)";
     parameter Real edge_chamfer(unit = "m", min = 0) = 0.5e-3 "jaw_edge_contact: engagement lost at chamfered/rounded jaw edges";
     parameter Real edge_exponent(min = 0) = 1.0 "jaw_edge_contact: extra exponent of the engagement in the stiffness";
+    parameter Real scatter_k(min = 0) = 0 "Scatter: log-normal sigma of the per-passage jaw contact stiffness factor exp(scatter_k*g) (0 = base model)";
+    parameter Real scatter_c(min = 0) = 0 "Scatter: log-normal sigma of the per-passage Hunt-Crossley damping factor (0 = base model)";
+    parameter Real scatter_mu(min = 0) = 0 "Scatter: log-normal sigma of the per-passage anvil-top friction factor (0 = base model)";
+    parameter Real scatter_f1 = 0.1459 "Scatter: frequency of harmonic 1 of the passage sequence, cycles per jaw passage";
+    parameter Real scatter_f2 = 0.2862 "Scatter: frequency of harmonic 2, cycles per jaw passage";
+    parameter Real scatter_f3 = 0.4173 "Scatter: frequency of harmonic 3, cycles per jaw passage";
+    parameter Real scatter_phase1(unit = "rad") = 0 "Scatter: phase of harmonic 1 (Monte Carlo draw, uniform 0..2 pi)";
+    parameter Real scatter_phase2(unit = "rad") = 0 "Scatter: phase of harmonic 2 (Monte Carlo draw)";
+    parameter Real scatter_phase3(unit = "rad") = 0 "Scatter: phase of harmonic 3 (Monte Carlo draw)";
     final parameter Real K = k / h "Stiffness per unit engagement (N/m^(n+1))";
     final parameter Real e_w = (beta + pi) / 2 "Wrap point of the nearest-face offset (inside the free gap)";
     ImpactWrench.Interfaces.Flange_a flange_a "Hammer jaws (rotational)";
@@ -168,6 +210,11 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     ImpactWrench.Interfaces.TSupport support_t "Anvil (axial, fixed in the housing)";
     Real theta(unit = "rad") "Hammer angle relative to the anvil";
     Real w_rel(unit = "rad/s") "Hammer angular velocity relative to the anvil";
+    Real N_pass "Jaw passage index (integer; changes only in the free gap, where no contact is possible)";
+    Real g_pass "Contact-condition sequence of the current passage (zero mean, unit std over random phases)";
+    Real K_eff "Stiffness per unit engagement of the current passage";
+    Real c_eff(unit = "s/m") "Hunt-Crossley damping of the current passage";
+    Real mu_eff "Anvil-top friction of the current passage";
     Real e(unit = "rad") "Angle of the hammer jaw face past the nearest anvil jaw face";
     Real x(unit = "m") "Axial hammer travel";
     Real v(unit = "m/s") "Axial hammer velocity";
@@ -193,7 +240,12 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
   equation
     theta = flange_a.phi - flange_b.phi;
     w_rel = der(theta);
-    e = theta - phi_gap0 - pi * floor((theta - phi_gap0 - e_w) / pi + 1);
+    N_pass = floor((theta - phi_gap0 - e_w) / pi + 1);
+    e = theta - phi_gap0 - pi * N_pass;
+    g_pass = sqrt(2 / 3) * (sin(2 * pi * scatter_f1 * N_pass + scatter_phase1) + sin(2 * pi * scatter_f2 * N_pass + scatter_phase2) + sin(2 * pi * scatter_f3 * N_pass + scatter_phase3));
+    K_eff = K * exp(scatter_k * g_pass);
+    c_eff = c * exp(scatter_c * g_pass);
+    mu_eff = mu_top * exp(scatter_mu * g_pass);
     x = flange_t.s - support_t.s;
     v = der(x);
     d_t = r * e;
@@ -203,17 +255,17 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     S = if jaw_edge_contact then a_e * (a_e / (h - edge_chamfer)) ^ edge_exponent else d_z;
     dS = if jaw_edge_contact then (1 + edge_exponent) * (a_e / (h - edge_chamfer)) ^ edge_exponent else 1;
     o = min(d_t, d_b);
-    f_front_el = K * S * max(d_t, 0) ^ n;
-    f_front = max(0, f_front_el * (1 + 1.5 * c * r * w_rel));
-    f_back_el = K * S * max(d_b, 0) ^ n;
-    f_back = max(0, f_back_el * (1 - 1.5 * c * r * w_rel));
-    f_top_el = K * max(o, 0) * max(d_z, 0) ^ n;
-    f_top = max(0, f_top_el * (1 - 1.5 * c * v));
-    f_edge = K * max(d_z, 0) ^ (n + 1) / (n + 1);
-    tau_fric = mu_top * f_top * r * tanh(w_rel / w_reg);
+    f_front_el = K_eff * S * max(d_t, 0) ^ n;
+    f_front = max(0, f_front_el * (1 + 1.5 * c_eff * r * w_rel));
+    f_back_el = K_eff * S * max(d_b, 0) ^ n;
+    f_back = max(0, f_back_el * (1 - 1.5 * c_eff * r * w_rel));
+    f_top_el = if jaw_edge_contact then K_eff * max(o, 0) * (dS * max(d_z, 0) ^ n + n * S * max(d_z, 0) ^ (n - 1)) / (n + 1) else K_eff * max(o, 0) * max(d_z, 0) ^ n;
+    f_top = max(0, f_top_el * (1 - 1.5 * c_eff * v));
+    f_edge = if jaw_edge_contact then K_eff * S * max(d_z, 0) ^ n / (n + 1) else K_eff * max(d_z, 0) ^ (n + 1) / (n + 1);
+    tau_fric = mu_eff * f_top * r * tanh(w_rel / w_reg);
     tau_c = if e > 0 and e < beta and d_z > 0 then (if d_z < d_t and d_z < d_b then (if d_t < d_b then r * f_edge else -r * f_edge) + tau_fric else (if d_t < d_b then r * f_front else -r * f_back)) else 0;
-    f_ax = if e > 0 and e < beta and d_z > 0 then (if d_z < d_t and d_z < d_b then f_top else (if d_t < d_b then K * dS * max(d_t, 0) ^ (n + 1) / (n + 1) else K * dS * max(d_b, 0) ^ (n + 1) / (n + 1))) else 0;
-    E_stored = if e > 0 and e < beta and d_z > 0 then (if d_z < d_t and d_z < d_b then K * max(o, 0) * max(d_z, 0) ^ (n + 1) / (n + 1) else (if d_t < d_b then K * S * max(d_t, 0) ^ (n + 1) / (n + 1) else K * S * max(d_b, 0) ^ (n + 1) / (n + 1))) else 0;
+    f_ax = if e > 0 and e < beta and d_z > 0 then (if d_z < d_t and d_z < d_b then f_top else (if d_t < d_b then K_eff * dS * max(d_t, 0) ^ (n + 1) / (n + 1) else K_eff * dS * max(d_b, 0) ^ (n + 1) / (n + 1))) else 0;
+    E_stored = if e > 0 and e < beta and d_z > 0 then (if d_z < d_t and d_z < d_b then (if jaw_edge_contact then K_eff * max(o, 0) * S * max(d_z, 0) ^ n / (n + 1) else K_eff * max(o, 0) * max(d_z, 0) ^ (n + 1) / (n + 1)) else (if d_t < d_b then K_eff * S * max(d_t, 0) ^ (n + 1) / (n + 1) else K_eff * S * max(d_b, 0) ^ (n + 1) / (n + 1))) else 0;
     P_loss = if e > 0 and e < beta and d_z > 0 then (if d_z < d_t and d_z < d_b then (-(f_top - f_top_el) * v + tau_fric * w_rel) else (if d_t < d_b then (f_front - f_front_el) * r * w_rel else -(f_back - f_back_el) * r * w_rel)) else 0;
     flange_b.tau = -tau_c;
     flange_a.tau = tau_c;
@@ -238,6 +290,7 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     Real w2(unit = "rad/s", start = 0, fixed = true) "Angular velocity of the square-drive end";
     Real tau_t(unit = "N.m") "Torque in the anvil shaft (torsion mode)";
     Real E_stored(unit = "J") "Kinetic (+ elastic) energy";
+    Real P_loss(unit = "W") "Material damping of the anvil shaft (torsion mode; 0 otherwise)";
   equation
     phi = flange_a.phi;
     flange_b.phi = if anvil_torsion_mode then phi2 else phi;
@@ -247,6 +300,7 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     J1 * der(w) = flange_a.tau + (if anvil_torsion_mode then tau_t else flange_b.tau);
     J2 * der(w2) = (if anvil_torsion_mode then flange_b.tau else 0) - tau_t;
     E_stored = if anvil_torsion_mode then 0.5 * J1 * w ^ 2 + 0.5 * J2 * w2 ^ 2 + 0.5 * k_t * (phi2 - phi) ^ 2 else 0.5 * J1 * w ^ 2;
+    P_loss = if anvil_torsion_mode then d_t * (w2 - w) ^ 2 else 0;
   end Anvil;
 
   partial model PartialSocket "CSS socket with WSP socket drive (anvil square / bolt hex): torsional spring-damper, optional angular clearance (effect socket_backlash); states 3a-3c, 4"

@@ -22,7 +22,7 @@ package Examples "Combined single-model references (tool and joint in one model,
     ImpactWrench.Components.Inertia boltHead(J = 1e-4) "CSS drive inertia (same as Joints.BoltedJoint)";
     ImpactWrench.Components.ThreadedJoint bolt "WSP thread + WSP head + CSS bolt/clamped parts";
     output Real socket_tau(unit = "N.m") "Socket torque on the bolt head";
-    output Real measured_torque(unit = "N.m") "Torque at the bolt head";
+    output Real measured_torque(unit = "N.m") "Torque the socket applies to the bolt head (the rig's transducer)";
     output Real preload(unit = "N") "Bolt preload";
     output Real thread_torque(unit = "N.m") "Thread torque";
   equation
@@ -30,7 +30,7 @@ package Examples "Combined single-model references (tool and joint in one model,
     connect(socket.flange_b, boltHead.flange_a);
     connect(boltHead.flange_b, bolt.flange);
     socket_tau = socket.tau_s;
-    measured_torque = bolt.tau;
+    measured_torque = socket.tau_s;
     preload = bolt.F;
     thread_torque = bolt.thread_torque;
   end HammerOnBoltedJoint;

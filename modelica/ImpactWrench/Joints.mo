@@ -9,7 +9,8 @@ package Joints "Joint FMUs (C nut/bolt side of the tool): input drive_tau, outpu
     output Real head_torque(unit = "N.m") "Head friction torque";
   equation
     connect(drive.flange_b, bolt.flange);
-    measured_torque = bolt.tau;
+    // the rig's torque transducer sits between socket and bolt head (bundle column torque_Nm)
+    measured_torque = drive_tau;
     preload = bolt.F;
     thread_torque = bolt.thread_torque;
     head_torque = bolt.head_torque;
