@@ -20,6 +20,7 @@ RESULTS = Path(__file__).parent / "results"
 
 def main() -> int:
     entries = load_manifest(DEFAULT_MANIFEST)
+    load_before = os.getloadavg()
     per_fmu = {}
     with tempfile.TemporaryDirectory() as tmp:
         for e in entries:
@@ -34,6 +35,9 @@ def main() -> int:
         "benchmark": "build",
         "machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0],
                     "platform": platform.platform()},
+        # other work on the machine inflates the times; a load above the core count means the
+        # numbers are upper bounds
+        "load_average_1min_before_after": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
         "n_fmus": len(entries),
         "seconds_per_fmu": per_fmu,
         "seconds_all_2_jobs": round(total, 3),

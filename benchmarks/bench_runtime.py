@@ -1,14 +1,16 @@
 """Runtime cost through fmpy's Python API: one right-hand-side evaluation (setTime +
 setContinuousStates + getDerivatives) and one 10 us Co-Simulation doStep.
 
-Writes benchmarks/results/runtime.json. Uses the hand-written contact oscillator test model, so
-the numbers measure the runtime and the Python/ctypes call overhead, not generated code.
+Writes benchmarks/results/runtime.json. `fmi2`/`fmi3` use the hand-written contact oscillator
+test model (the runtime and the Python/ctypes call overhead, not generated code); `repository`
+measures the FMI 2 FMUs of the manifest (`make fmus`) at their start values with default inputs.
 """
 
 from __future__ import annotations
 
 import ctypes
 import json
+import os
 import platform
 import sys
 import tempfile
@@ -24,6 +26,7 @@ sys.path.insert(0, str(ROOT / "tests" / "fmu"))
 from contact_model import contact_oscillator  # noqa: E402
 from fmu_driver import open_fmu  # noqa: E402
 
+from impactsim.build import DEFAULT_MANIFEST, DEFAULT_OUT, load_manifest  # noqa: E402
 from impactsim.fmu.packaging import build_fmu  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results" / "runtime.json"
@@ -69,15 +72,57 @@ def bench(version: int, fmu: Path) -> dict[str, float]:
     }
 
 
+def bench_repository_fmu(path: Path) -> dict[str, float]:
+    """RHS evaluation at the start state and 10 us doSteps from t = 0 of one manifest FMU."""
+    from fmpy import read_model_description
+
+    nx = read_model_description(str(path)).numberOfContinuousStates
+    me = open_fmu(path, 2, cs=False)
+    me.enterContinuousTimeMode()
+    x, dx = np.zeros(max(nx, 1)), np.zeros(max(nx, 1))
+    px = x.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+    pdx = dx.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+    me.getContinuousStates(px, nx)
+
+    def rhs(n: int) -> None:
+        for _ in range(n):
+            me.setTime(0.0)
+            me.setContinuousStates(px, nx)
+            me.getDerivatives(pdx, nx)
+
+    cs = open_fmu(path, 2, cs=True)
+    start = cs.getFMUstate()
+
+    def do_step(n: int) -> None:
+        cs.setFMUstate(start)
+        for i in range(n):
+            cs.doStep(i * 1e-5, 1e-5)
+
+    return {"n_states": nx, "rhs_eval_us": 1e6 * _best_per_call(rhs, 5000, repeats=3),
+            "cs_do_step_10us_us": 1e6 * _best_per_call(do_step, 200, repeats=3)}  # 0..2 ms
+
+
 def main() -> None:
-    results: dict[str, object] = {"python": platform.python_version(),
-                                  "machine": platform.machine()}
+    results: dict[str, object] = {"benchmark": "runtime", "python": platform.python_version(),
+                                  "machine": platform.machine(), "cpus": os.cpu_count(),
+                                  "load_average_1min_before": round(os.getloadavg()[0], 2)}
     with tempfile.TemporaryDirectory() as tmp:
         for version in (2, 3):
             fmu = build_fmu(contact_oscillator(), version, Path(tmp) / f"co{version}.fmu")
             results[f"fmi{version}"] = bench(version, fmu)
+    repo: dict[str, object] = {}
+    for entry in load_manifest(DEFAULT_MANIFEST):
+        path = DEFAULT_OUT / f"{entry.fmu}.fmu"
+        if entry.fmi != 2:
+            continue
+        if not path.is_file():
+            raise SystemExit(f"{path} missing: run `make fmus` first")
+        repo[entry.fmu] = bench_repository_fmu(path)
+    results["repository"] = repo
     OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(results, indent=2) + "\n")
+    tmp_out = OUT.with_suffix(".json.tmp")
+    tmp_out.write_text(json.dumps(results, indent=2) + "\n")
+    tmp_out.replace(OUT)
     print(json.dumps(results, indent=2))
 
 

@@ -100,10 +100,18 @@ def _me_error(fmu: str, ref: tuple[list, list[float]], rtol: float) -> dict[str,
     return _compare(res, *ref)
 
 
-@pytest.mark.xfail(strict=True, reason="issue #2 open: FMPy's CVode at rtol 1e-8 reaches only "
-                   "~3e-4 on the contact torque and ~1e-4 on the hit inertia's speed")
+# CVode's tolerance for the 1e-6 floor. The contact torque k * (phi2 - phi3) is a difference of
+# two angles of ~0.3 rad that must be resolved to 1e-6 of the largest penetration (~4e-4 rad),
+# i.e. ~1e-9 relative on each angle, and CVode's BDF has a global error well above its local
+# tolerance on this oscillating contact. Measured on contact_tau (FMI 2 and 3 alike): rtol 1e-8
+# 2.7e-4, 1e-10 9.1e-6, 1e-11 1.5e-6, 1e-12 2.3e-7. scipy's BDF on the hand-written equations at
+# rtol 1e-8 (atol = rtol * nominal, as fmpy sets it) gives 2.3e-4: the method's error, not the
+# FMU's (test_model_exchange_deviation_at_1e8_is_bdfs_own).
+ME_RTOL = 1e-12
+
+
 def test_model_exchange_cvode_matches_reference(fmu: str, ref: tuple[list, list[float]]) -> None:
-    err = _me_error(fmu, ref, 1e-8)
+    err = _me_error(fmu, ref, ME_RTOL)
     assert max(err.values()) <= 1e-6, err
 
 
@@ -115,6 +123,43 @@ def test_model_exchange_error_is_the_solver_tolerance(
     assert max(loose.values()) < 1e-3
     for s in SIGNALS:
         assert tight[s] < loose[s] / 10, (s, loose[s], tight[s])
+
+
+def _scipy_bdf_error(ref: tuple[list, list[float]], rtol: float, atol: np.ndarray,
+                     times: np.ndarray) -> dict[str, float]:
+    """The hand-written equations through scipy's BDF (same method family as CVode), contact
+    switches located as events, at the given tolerances."""
+    segments, t, x, contact = [], 0.0, np.array([0, 0, 0, 0, PHI3_0, 0.0]), False
+    while t < STOP:
+        def closing(t: float, x: np.ndarray, c: bool) -> float:
+            return x[2] - x[4]
+        closing.terminal = True  # type: ignore[attr-defined]
+        closing.direction = -1.0 if contact else 1.0  # type: ignore[attr-defined]
+        sol = solve_ivp(rhs, (t, STOP), x, method="BDF", rtol=rtol, atol=atol, events=closing,
+                        args=(contact,), dense_output=True)
+        segments.append((t, sol.t[-1], contact, sol.sol))
+        if sol.status != 1:
+            break
+        t, x, contact = sol.t[-1], sol.y[:, -1], not contact
+    _, switches = ref
+    keep = np.all(np.abs(times[:, None] - np.array(switches)[None, :]) > 1e-9, axis=1)
+    got, want = ref_at(segments, times[keep]), ref_at(ref[0], times[keep])
+    return {s: float(np.max(np.abs(got[s] - want[s])) / np.max(np.abs(want[s]))) for s in SIGNALS}
+
+
+def test_model_exchange_deviation_at_1e8_is_bdfs_own(
+        fmu: str, ref: tuple[list, list[float]]) -> None:
+    """At CVode rtol 1e-8 the FMU is as far from the reference as the hand-written equations
+    integrated by scipy's BDF at the same tolerances: the ME interface (nominals, event indicators,
+    event iteration) adds nothing measurable; the floor needs the tighter ME_RTOL."""
+    md = fmpy.read_model_description(fmu)
+    nominal = {v.name: float(v.nominal) if v.nominal else 1.0 for v in md.modelVariables}
+    atol = 1e-8 * np.array([nominal[s] for s in SIGNALS[:6]])  # fmpy: atol = rtol * nominal
+    fmu_err = _me_error(fmu, ref, 1e-8)
+    bdf_err = _scipy_bdf_error(ref, 1e-8, atol, np.arange(0.0, STOP, 1e-5))
+    assert bdf_err["contact_tau"] > 1e-4  # the 1e-6 floor is out of BDF's reach at rtol 1e-8
+    for s in SIGNALS:
+        assert bdf_err[s] / 3 < fmu_err[s] < 3 * bdf_err[s], (s, fmu_err[s], bdf_err[s])
 
 
 def test_co_simulation_default_settings_matches_reference(

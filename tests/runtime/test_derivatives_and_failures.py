@@ -2,12 +2,22 @@
 
 from __future__ import annotations
 
+import ctypes
 from pathlib import Path
 
 import fmpy
 import numpy as np
 import pytest
+from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy.logging import addLoggerProxy
 from fmu_driver import get_real, open_fmu, vrs
 
 STATES = ["phi1", "w1", "phi2", "w2", "phi3", "w3"]
@@ -89,9 +99,6 @@ def test_model_failure_is_a_clean_error(fmu_any: tuple[int, Path], fmi_type: str
     assert ("NaN" in log or "nan" in log) if fail_kind == 1 else "failed" in log
 
 
-@pytest.mark.skip(reason="issue #2 open: this sequence (model error code inside fmi2DoStep, then "
-                  "getRealStatus) segfaulted twice in a pytest-xdist worker after other FMU tests; "
-                  "passes alone and serially; root cause not found yet")
 def test_cs_failure_reports_last_successful_time(fmu2: Path) -> None:
     fmu = open_fmu(fmu2, 2, cs=True, start={"t_fail": 0.00123})
     fmu.setInteger([vrs(fmu2)["fail_kind"]], [2])
@@ -100,3 +107,34 @@ def test_cs_failure_reports_last_successful_time(fmu2: Path) -> None:
             fmu.doStep(i * 1e-4, 1e-4)
     last = fmu.getRealStatus(fmpy.fmi2.fmi2LastSuccessfulTime)
     assert 0.0012 <= last <= 0.00123
+
+
+_RECEIVED: list[tuple[int | None, bytes, int, bytes, bytes]] = []
+# module level: fmpy's logger proxy keeps a process-global pointer to the last registered logger
+_RECORDING_LOGGER = fmi2CallbackLoggerTYPE(
+    lambda env, name, status, category, message: _RECEIVED.append(
+        (env, name, status, category, message)))
+
+
+def test_fmi2_error_message_reaches_the_instance_logger(fmu2: Path, tmp_path: Path) -> None:
+    """The logger gets the componentEnvironment given at instantiation (so an importer with one
+    logger for many instances can tell them apart) and the formatted message text."""
+    md = read_model_description(str(fmu2))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu2), unzipdir=str(tmp_path)),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="inst-A")
+    cb = fmi2CallbackFunctions()
+    cb.logger = _RECORDING_LOGGER
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    cb.componentEnvironment = ctypes.c_void_p(0xC0FFEE)
+    addLoggerProxy(ctypes.byref(cb))  # formats the variadic message, as for any fmpy FMU
+    _RECEIVED.clear()
+    fmu.instantiate(callbacks=cb, loggingOn=False)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        fmu.setReal([vrs(fmu2)["der(w1)"]], [1.0])
+    assert _RECEIVED == [(0xC0FFEE, b"inst-A", 3, b"logStatusError",
+                          f"variable vr {vrs(fmu2)['der(w1)']} cannot be set".encode())]
+    fmu.freeInstance()

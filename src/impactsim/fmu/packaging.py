@@ -20,8 +20,9 @@ from impactsim.compiler.compiled_model import CompiledModel
 from impactsim.fmu.model_description import model_description
 
 RUNTIME_DIR = Path(__file__).resolve().parent.parent / "runtime"
-RUNTIME_FILES = ["model.h", "instance.h", "instance.c", "solver.h", "solver.c"]
-WRAPPERS = {2: "fmi2Functions.c", 3: "fmi3Functions.c"}
+RUNTIME_FILES = ["model.h", "instance.h", "instance.c", "events.c", "derivatives.c", "fmu_state.c",
+                 "solver.h", "solver.c"]
+WRAPPERS = {2: ["fmi2Functions.c"], 3: ["fmi3_wrapper.h", "fmi3Functions.c", "fmi3Unsupported.c"]}
 CFLAGS = ["-O2", "-shared", "-fPIC", "-std=c99", "-Wall", "-fvisibility=hidden"]
 
 
@@ -69,7 +70,7 @@ def write_sources(model: CompiledModel, fmi_version: int, src_dir: Path) -> list
     """Copy runtime and generated sources into `src_dir`; returns the C files to compile."""
     if fmi_version not in WRAPPERS:
         raise ValueError(f"unsupported FMI version {fmi_version}")
-    runtime = RUNTIME_FILES + [WRAPPERS[fmi_version]]
+    runtime = RUNTIME_FILES + WRAPPERS[fmi_version]
     clash = set(runtime) & set(model.c_sources)
     if clash:
         raise FMUBuildError(f"generated sources would overwrite runtime files: {sorted(clash)}")

@@ -124,4 +124,13 @@ size_t inst_state_size(const Instance *I);
 int inst_state_serialize(Instance *I, const void *state, unsigned char *buf, size_t size);
 int inst_state_deserialize(Instance *I, const unsigned char *buf, size_t size, void **state);
 
+/* shared by the runtime's own files (instance.c, events.c, derivatives.c, fmu_state.c,
+ * solver.c); the wrappers use the functions above */
+int inst_calc_params(Instance *I);       /* pc from p */
+int inst_refresh_start(Instance *I);     /* start values of the states the importer did not set */
+int inst_eval_raw(Instance *I);          /* cached evaluation at the current point and modes */
+void inst_rebase_inputs(Instance *I);    /* move t_u to the current time */
+double inst_reported_indicator(const Instance *I, int i);
+void inst_state_stamp(Instance *I);      /* magic number and token hash of the state block */
+
 #endif
