@@ -7,7 +7,7 @@ SPEED  ?= medium
 JOINT  ?= bolted
 JOBS   ?= 2
 
-.PHONY: venv fmus test lint bench clean
+.PHONY: venv fmus test lint bench bench-diagnosis clean simulate validate diagnose
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -23,15 +23,30 @@ fmus: $(STAMP)
 
 test: fmus
 	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/python -m pytest -q -n $(JOBS) tests --ignore=tests/runtime
-	# serial: error-path tests of the runtime crashed inside xdist workers (issue #2, open)
-	$(BIN)/python -m pytest -q tests/runtime
+	$(BIN)/python -m pytest -q -n $(JOBS) tests
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 
 bench: fmus
 	$(BIN)/python benchmarks/run.py
+
+# the diagnosis benchmark: every effect + control through the whole pipeline (long)
+bench-diagnosis: fmus
+	$(BIN)/python benchmarks/bench_diagnosis.py
+
+# hammer + JOINT at SPEED (bolted: until 25 kN preload; bar: the 1 s Table 1 test) -> results/<run id>/
+simulate: fmus
+	$(BIN)/impactsim simulate --speed $(SPEED) --joint $(JOINT)
+
+# calibrate on medium (Table 1), predict slow and fast, bolted joint -> results/validation/
+validate: fmus
+	$(BIN)/impactsim validate --resume
+
+# sim-to-real gap diagnosis of a case folder -> results/diagnosis/<case>/ (diagnosis.json, report.html)
+CASE ?= ../shared/data/examples/ex_stribeck
+diagnose: fmus
+	$(BIN)/impactsim diagnose $(CASE) --out results/diagnosis/$(notdir $(abspath $(CASE)))
 
 clean:
 	rm -rf fmus/*.fmu fmus/.build build results

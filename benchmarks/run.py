@@ -1,4 +1,7 @@
-"""`make bench`: run every benchmark script of this folder; each writes results/<name>.json."""
+"""`make bench`: run every benchmark script of this folder; each writes results/<name>.json.
+
+bench_diagnosis.py (all eight effects + control, hours on 2 cores) has its own target,
+`make bench-diagnosis`, so `make bench` stays a coffee-break job."""
 
 from __future__ import annotations
 
@@ -7,11 +10,12 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
+SEPARATE = {"bench_diagnosis.py"}
 
 
 def main() -> int:
     failed = []
-    for script in sorted(HERE.glob("bench_*.py")):
+    for script in sorted(p for p in HERE.glob("bench_*.py") if p.name not in SEPARATE):
         print(f"== {script.name}", flush=True)
         if subprocess.call([sys.executable, str(script)]) != 0:
             failed.append(script.name)

@@ -17,6 +17,8 @@ PHI0 = 0.1
 def two_mass(fmus: dict[str, Path], algorithm: str, fmi: int = 2, stop_time: float = 1.0,
              b: str = "MassB", **settings: object) -> SystemSpec:
     kinds = settings.pop("kinds", {})
+    # the default h_max is sized for impacts; this oscillator's dynamics are smooth
+    settings.setdefault("h_max", 0.1)
     return SystemSpec(
         fmus={"a": fmus[f"MassA{fmi}"], "b": fmus[f"{b}{fmi}"]}, kinds=kinds,
         connections=[Connection.of("a.port_tau", "b.tau"), Connection.of("b.phi", "a.port_phi"),

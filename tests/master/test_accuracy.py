@@ -28,16 +28,20 @@ def test_fixed_step_converges_with_the_method_order(fmus, algorithm: str, order:
     assert errs[1] < bound
 
 
-def test_gauss_seidel_no_worse_than_jacobi(fmus) -> None:
-    ej = error_vs_exact(run(two_mass(fmus, "jacobi", step=1e-3)))
-    eg = error_vs_exact(run(two_mass(fmus, "gauss_seidel", step=1e-3)))
+@pytest.mark.parametrize("order", [0, 1])
+def test_gauss_seidel_no_worse_than_jacobi(fmus, order: int) -> None:
+    ej = error_vs_exact(run(two_mass(fmus, "jacobi", step=1e-3, extrapolation=order)))
+    eg = error_vs_exact(run(two_mass(fmus, "gauss_seidel", step=1e-3, extrapolation=order)))
     assert eg <= ej
 
 
-@pytest.mark.parametrize("order", [0, 1])
-def test_adaptive_error_shrinks_with_tolerance(fmus, order: int) -> None:
-    coarse = run(two_mass(fmus, "adaptive", step=1e-3, rtol=1e-4, extrapolation=order))
-    fine = run(two_mass(fmus, "adaptive", step=1e-3, rtol=1e-5, extrapolation=order))
+@pytest.mark.parametrize("order,estimate", [(0, "doubling"), (1, "doubling"),
+                                            (1, "prediction")])
+def test_adaptive_error_shrinks_with_tolerance(fmus, order: int, estimate: str) -> None:
+    coarse = run(two_mass(fmus, "adaptive", step=1e-3, rtol=1e-4, extrapolation=order,
+                          error_estimate=estimate))
+    fine = run(two_mass(fmus, "adaptive", step=1e-3, rtol=1e-5, extrapolation=order,
+                        error_estimate=estimate))
     e_coarse, e_fine = error_vs_exact(coarse), error_vs_exact(fine)
     assert e_fine < 0.6 * e_coarse
     assert e_fine < (2e-3 if order == 0 else 1e-4)
@@ -49,7 +53,8 @@ def test_adaptive_error_shrinks_with_tolerance(fmus, order: int) -> None:
 
 def test_adaptive_step_follows_the_dynamics(fmus) -> None:
     """The oscillation decays (coupling damper): steps must grow as the signals shrink."""
-    res = run(two_mass(fmus, "adaptive", step=1e-3, rtol=1e-4, stop_time=8.0, atol=1e-6))
+    res = run(two_mass(fmus, "adaptive", step=1e-3, rtol=1e-4, stop_time=8.0, atol=1e-6,
+                       error_estimate="doubling", h_max=1e-2, extrapolation=0))
     h = res.step_sizes
     assert np.median(h[-50:]) > 3 * np.median(h[:50])
     x = exact_two_mass(res.time[-1:])

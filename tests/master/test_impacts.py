@@ -31,7 +31,8 @@ def test_reference_has_short_stiff_impacts(reference) -> None:
 
 
 def test_adaptive_refines_around_impacts(fmus, reference) -> None:
-    res = run(hammer_socket(fmus, "adaptive", stop_time=0.07, step=1e-5, rtol=3e-4, h_max=5e-5))
+    res = run(hammer_socket(fmus, "adaptive", stop_time=0.07, step=1e-5, rtol=3e-4, h_max=5e-5,
+                             extrapolation=0, error_estimate="doubling"))
     t_mid = np.cumsum(res.step_sizes) - 0.5 * res.step_sizes  # recorded: ends and midpoints
     in_contact = res.at(SIG, t_mid) > 1.0
     assert np.median(res.step_sizes[in_contact]) < 0.5 * np.median(res.step_sizes[~in_contact])
@@ -39,7 +40,7 @@ def test_adaptive_refines_around_impacts(fmus, reference) -> None:
     assert unmatched == 0 and len(peaks) >= 2
     assert max(abs(p.error) / p.reference for p in peaks) < 0.05
     # the fixed step needs more macro steps than the adaptive one for a worse peak
-    fixed = run(hammer_socket(fmus, "jacobi", stop_time=0.07, step=1e-5))
+    fixed = run(hammer_socket(fmus, "jacobi", stop_time=0.07, step=1e-5, extrapolation=0))
     pf, _ = compare_peaks(fixed, reference, SIG, 100.0, 2e-3)
     assert fixed.macro_steps > res.macro_steps
     assert max(abs(p.error) / p.reference for p in pf) > max(abs(p.error) / p.reference
@@ -49,7 +50,8 @@ def test_adaptive_refines_around_impacts(fmus, reference) -> None:
 def test_energy_residual_controls_the_step(fmus, reference) -> None:
     bond = PowerBond(effort=HAMMER_CONNECTIONS[0], flow=HAMMER_CONNECTIONS[2])
     loose, tight = (run(hammer_socket(fmus, "adaptive", stop_time=0.07, step=1e-5, rtol=rtol,
-                                      h_max=5e-5, power_bonds=[bond], error_estimate="energy"))
+                                      h_max=5e-5, power_bonds=[bond], error_estimate="energy",
+                                      extrapolation=0))
                     for rtol in (1e-2, 1e-3))
     label = "h.socket_tau -> s.drive_tau"
     assert tight.energy_residual[label] < 0.5 * loose.energy_residual[label]
@@ -62,7 +64,8 @@ def test_energy_residual_controls_the_step(fmus, reference) -> None:
 def test_certificate_against_strong_coupling(fmus, reference) -> None:
     spec = hammer_socket(fmus, "jacobi", stop_time=0.07, step=1e-5, extrapolation=1)
     res = run(spec)
-    cert = certify(spec, res, SIG, method="reference", threshold=100.0)
+    cert = certify(spec, res, SIG, method="reference", threshold=100.0,
+                   reference_interval=2e-6)
     assert cert.n_peaks >= 2 and cert.unmatched == 0
     direct, _ = compare_peaks(res, reference, SIG, 100.0, 2e-3)
     assert cert.max_abs_error == pytest.approx(max(abs(p.error) for p in direct), rel=0.05)

@@ -14,13 +14,13 @@ from impactsim.master.libcosim_runner import run_libcosim  # noqa: E402
 
 
 def test_jacobi_matches_libcosim(fmus) -> None:
-    spec = two_mass(fmus, "jacobi", step=1e-3, exchange="after_step")
+    spec = two_mass(fmus, "jacobi", step=1e-3, exchange="after_step", extrapolation=0)
     ref = run_libcosim(spec)
     ours = run(spec)
     assert np.allclose(ref.time, ours.time, atol=1e-12, rtol=0)
     for sig in ("a.phi", "b.phi", "a.port_tau"):
         assert np.max(np.abs(ref[sig] - ours[sig])) < 1e-12 * max(1.0, np.max(np.abs(ref[sig])))
     # our default exchange makes feedthrough outputs consistent: an O(h) different result
-    consistent = run(two_mass(fmus, "jacobi", step=1e-3))
+    consistent = run(two_mass(fmus, "jacobi", step=1e-3, extrapolation=0))
     diff = np.max(np.abs(consistent["b.phi"] - ref["b.phi"]))
     assert 1e-5 < diff < 2e-2

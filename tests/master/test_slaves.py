@@ -74,8 +74,9 @@ def test_model_exchange_and_co_simulation_agree(fmus, algorithm: str) -> None:
 
 
 def test_fmi2_and_fmi3_agree(fmus) -> None:
-    r2 = run(two_mass(fmus, "jacobi", fmi=2, step=1e-3, stop_time=0.5))
-    r3 = run(two_mass(fmus, "jacobi", fmi=3, step=1e-3, stop_time=0.5))
+    # FMI 3 CS has no input derivatives: compare with inputs held
+    r2 = run(two_mass(fmus, "jacobi", fmi=2, step=1e-3, stop_time=0.5, extrapolation=0))
+    r3 = run(two_mass(fmus, "jacobi", fmi=3, step=1e-3, stop_time=0.5, extrapolation=0))
     assert np.max(np.abs(r2["b.phi"] - r3["b.phi"])) < 1e-12
 
 
@@ -117,3 +118,20 @@ def test_unknown_variable_in_connection_is_reported(fmus) -> None:
     spec.connections[0] = spec.connections[0].model_copy(update={"src_var": "nope"})
     with pytest.raises(CoSimulationError, match="'nope' is not an output"):
         run(spec)
+
+
+@pytest.mark.parametrize("kind", ["cs", "me"])
+def test_solver_failure_names_fmu_time_and_cause(fmus, kind: str) -> None:
+    """A parameter that makes the model blow up (negative inertia: exponential growth at
+    ~7e4 1/s) ends in an FMU solver error (CS: step size underflow on Inf derivatives; ME: the
+    master's check of the derivatives), reported with the FMU, the time and the FMU's log."""
+    spec = two_mass(fmus, "adaptive", step=1e-3, kinds={"b": kind}).model_copy(
+        update={"parameters": {"b": {"J": -1e-8}}})
+    with pytest.raises(CoSimulationError) as info:
+        run(spec)
+    err = info.value
+    assert err.fmu == "b" and err.time is not None and 0.0 < err.time < 0.02
+    msg = str(err).lower()
+    assert "fmu 'b'" in msg and ("inf" in msg or "nan" in msg)
+    if kind == "me":
+        assert err.variable == "x"

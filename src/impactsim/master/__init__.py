@@ -1,9 +1,19 @@
 """Co-simulation master: couples FMUs by Jacobi, Gauss-Seidel or an adaptive communication step
 with rollback, or integrates them as one ODE (strong coupling, the reference).
 
-    from impactsim.master import SystemSpec, Connection, run
+    from impactsim.master import SystemSpec, Connection, StopCondition, run
     result = run(SystemSpec(fmus={...}, connections=[Connection.of("a.y", "b.u")],
-                            algorithm="adaptive", stop_time=0.5))
+                            algorithm="adaptive", stop_time=5.0,
+                            stop_when=StopCondition(signal="joint.preload", op=">=",
+                                                    value=25000.0)))
+    result.info["stop_reason"]  # "stop_time" or "condition"; result.info["stopped_at"] [s]
+
+Defaults (Settings) are sized for the impact wrench at medium speed (~0.3 ms pulses through a
+stiff socket contact): algorithm 'adaptive' with the input-prediction error estimate, rtol 1e-4,
+linear input extrapolation, h_max 0.5 ms; fixed-step algorithms use 5 us. Each mode at its
+defaults is within 0.5 % of the strong-coupling mean peak torque (tests/master/test_hammer_bar).
+Systems of Co-Simulation FMUs run on `flat_coupler` (raw ctypes, flat arrays), bit for bit the
+same as the generic `Coupler` path that Model Exchange slaves and power-bond monitoring use.
 """
 
 from __future__ import annotations
@@ -12,6 +22,7 @@ import time as _time
 from pathlib import Path
 from typing import Any
 
+from . import flat_coupler
 from .adaptive import run_adaptive
 from .certificate import Certificate, certify
 from .connections import build_wiring
@@ -24,11 +35,11 @@ from .gauss_seidel import gauss_seidel_step
 from .jacobi import jacobi_step
 from .me_model import MeModel
 from .result import Recorder, Result
-from .spec import Connection, PowerBond, Settings, SystemSpec
+from .spec import Connection, PowerBond, Settings, StopCondition, SystemSpec
 from .strong_coupling import StrongSystem, run_strong
 
 __all__ = ["Certificate", "CoSimulationError", "Connection", "PowerBond", "Result", "Settings",
-           "SystemSpec", "certify", "run"]
+           "StopCondition", "SystemSpec", "certify", "run"]
 
 _STEPPERS = {"jacobi": jacobi_step, "gauss_seidel": gauss_seidel_step}
 
@@ -37,7 +48,7 @@ def _recorder(system: SystemSpec, fmus: dict[str, FmuBase]) -> Recorder:
     refs = system.outputs or [f"{n}.{o}" for n, f in fmus.items() for o in f.outputs]
     return Recorder(refs, {n: f.outputs for n, f in fmus.items()},
                     read=lambda inst, vrs: fmus[inst].get_real(vrs),
-                    vr_of=lambda inst, var: fmus[inst].vr(var))
+                    vr_of=lambda inst, var: fmus[inst].vr(var), stop=system.stop_when)
 
 
 def run(system: SystemSpec, *, progress: bool = False) -> Result:
@@ -65,8 +76,18 @@ def run(system: SystemSpec, *, progress: bool = False) -> Result:
                               st.solver_atol, bar)
         else:
             coupler = Coupler(fmus, wiring, t0, st.extrapolation, st.exchange == "consistent")
-            if system.algorithm == "adaptive":
+            flat = flat_coupler.usable(coupler) and not st.power_bonds
+            if system.algorithm == "adaptive" and flat:
+                fc = flat_coupler.FlatCoupler(coupler, st.base)
+                try:
+                    info = run_adaptive(fc, rec, t1, st, flat_coupler.flat_step, bar)
+                finally:
+                    fc.free_states()
+            elif system.algorithm == "adaptive":
                 info = run_adaptive(coupler, rec, t1, st, _STEPPERS[st.base], bar)
+            elif flat:
+                info = flat_coupler.run_flat_fixed(
+                    flat_coupler.FlatCoupler(coupler, system.algorithm), rec, t1, st.step, bar)
             else:
                 info = run_fixed(coupler, rec, t1, st.step, _STEPPERS[system.algorithm],
                                  st.power_bonds, bar)
@@ -83,4 +104,5 @@ def run(system: SystemSpec, *, progress: bool = False) -> Result:
                   rejected_steps=info.get("rejected_steps", 0),
                   step_sizes=info.get("step_sizes", t[1:] - t[:-1]),
                   error_estimates=info.get("error_estimates", t[:0]),
-                  energy_residual=info.get("energy_residual", {}), info=extra)
+                  energy_residual=info.get("energy_residual", {}),
+                  info={**extra, **rec.stop_info(float(t[-1]))})

@@ -5,6 +5,11 @@ Error estimates, either or both:
   exchanged outputs, scaled by atol + rtol * (largest magnitude seen so far of that output), so
   the tolerance is relative to the signal's range and a torque that is zero between impacts does
   not force tiny steps. The two half steps are kept (the better result).
+- input prediction (Schierz, Arnold & Clauss 2012): the inputs the slaves used at the step end
+  (held or extrapolated from past communication points) against the values exchanged there;
+  the difference is what the coupling got wrong over the step. Costs no extra step, so the
+  step can follow the impacts at the price of one step (plus rollback on rejection); scaled
+  by atol + rtol * (largest magnitude seen so far of that input).
 - energy residual on power bonds (ECCO, Sadjina et al.): the power mismatch between the two
   sides of a bond at the step end, as mean power over the step, scaled by power_atol + rtol *
   (largest bond power seen so far). Costs no extra step.
@@ -20,6 +25,7 @@ import numpy as np
 
 from .coupling import Coupler
 from .fixed_step import Progress, StepFn, bond_label, energy_residual
+from .flat_coupler import FlatCoupler
 from .result import Recorder
 from .spec import Settings
 
@@ -31,20 +37,41 @@ def _concat(y: dict[str, np.ndarray]) -> np.ndarray:
 def run_adaptive(c: Coupler, rec: Recorder, t1: float, st: Settings, step: StepFn,
                  progress: Progress) -> dict[str, Any]:
     use_doubling = st.error_estimate in ("doubling", "both")
+    use_prediction = st.error_estimate == "prediction"
     bonds = st.power_bonds if st.error_estimate in ("energy", "both") else []
     if st.error_estimate == "energy" and not bonds:
         raise ValueError("error_estimate='energy' needs settings.power_bonds")
     q_doubling = 2.0 + c.order  # local error order of the step-doubling difference
     q_energy = 1.0 + c.order  # the mean power mismatch shrinks one order less
-    y_scale = np.abs(_concat(c.y))
+    q_prediction = 1.0 + c.order  # extrapolation of order p is off by O(h^(p+1))
+    if isinstance(c, FlatCoupler):  # the flat arrays themselves: no concatenation per step
+        def y_all() -> np.ndarray:
+            return c.Y.copy()
+
+        def u_all() -> np.ndarray:
+            return c.U
+
+        def u_end(e: Any) -> np.ndarray:
+            return c.U_end
+    else:
+        def y_all() -> np.ndarray:
+            return _concat(c.y)
+
+        def u_all() -> np.ndarray:
+            return _concat(c.u)
+
+        def u_end(e: Any) -> np.ndarray:
+            return _concat(e.u)
+    y_scale = np.abs(y_all())
+    u_scale = np.abs(u_all())
     p_scale = 0.0
     h = min(st.step, st.h_max)
-    rec.sample(c.t, c.y)
+    stop = rec.sample(c.t, c.y)
     accepted = rejected = 0
     sizes: list[float] = []
     errors: list[float] = []
     e_sum = np.zeros(len(st.power_bonds))
-    while c.t < t1 * (1 - 1e-14) - 1e-300:
+    while not stop and c.t < t1 * (1 - 1e-14) - 1e-300:
         remaining = t1 - c.t
         h = min(h, st.h_max)
         if h >= remaining or remaining - h < 1e-3 * h:
@@ -52,26 +79,33 @@ def run_adaptive(c: Coupler, rec: Recorder, t1: float, st: Settings, step: StepF
         t_start = c.t
         snap = c.save()
         err = 0.0
-        samples: list[tuple[float, dict[str, np.ndarray]]] = []
+        samples: list[tuple[float, np.ndarray]] = []
         de = np.zeros(len(bonds))
         if use_doubling:
             step(c, h)
-            y_full = _concat(c.y)
+            y_full = y_all()
             c.restore(snap)
             hh = 0.5 * h
             end = step(c, hh)
             de += energy_residual(c, bonds, end, hh) if bonds else 0.0
-            samples.append((c.t, {n: v.copy() for n, v in c.y.items()}))
+            samples.append((c.t, rec.row(c.y)))
             end = step(c, h - hh)
             de += energy_residual(c, bonds, end, h - hh) if bonds else 0.0
-            y_half = _concat(c.y)
+            y_half = y_all()
             scale = st.atol + st.rtol * np.maximum(y_scale, np.abs(y_half))
             err = float(np.max(np.abs(y_full - y_half) / scale)) if y_half.size else 0.0
             fac = 0.9 * max(err, 1e-10) ** (-1.0 / q_doubling)
         else:
             end = step(c, h)
-            de += energy_residual(c, bonds, end, h)
+            if bonds:
+                de += energy_residual(c, bonds, end, h)
             fac = 5.0
+            if use_prediction:
+                u_new = u_all()
+                scale = st.atol + st.rtol * np.maximum(u_scale, np.abs(u_new))
+                err = float(np.max(np.abs(u_end(end) - u_new) / scale)) if u_new.size \
+                    else 0.0
+                fac = 0.9 * max(err, 1e-10) ** (-1.0 / q_prediction)
         if bonds:
             powers = [abs(v) for b in bonds for v in c.bond_power(b, end.u, end.y)]
             p_now = max(powers) if powers else 0.0
@@ -81,10 +115,12 @@ def run_adaptive(c: Coupler, rec: Recorder, t1: float, st: Settings, step: StepF
         if err <= 1.0 or h <= st.h_min * (1 + 1e-9):
             c.discard(snap)
             c.t = t_start + h
-            for ts, ys in samples:
-                rec.sample(ts, ys)
-            rec.sample(c.t, c.y)
-            y_scale = np.maximum(y_scale, np.abs(_concat(c.y)))
+            # a stop condition met at the half step ends the run there: that is a
+            # communication point the slaves have passed through
+            stop = any(rec.append(ts, row) for ts, row in samples) or rec.sample(c.t, c.y)
+            np.maximum(y_scale, np.abs(c.Y if isinstance(c, FlatCoupler) else y_all()),
+                       out=y_scale)
+            np.maximum(u_scale, np.abs(u_all()), out=u_scale)
             if bonds:
                 p_scale = max(p_scale, p_now)
                 idx = [st.power_bonds.index(b) for b in bonds]
@@ -93,7 +129,7 @@ def run_adaptive(c: Coupler, rec: Recorder, t1: float, st: Settings, step: StepF
             sizes.append(h)
             errors.append(err)
             progress.to(c.t)
-            h = h * min(2.0, max(0.2, fac))
+            h = max(st.h_min, h * min(2.0, max(0.2, fac)))
         else:
             c.restore(snap)
             c.discard(snap)

@@ -1,15 +1,38 @@
 """Coupling-error certificate: how far the reported peak torques of a co-simulation are from
 what the coupled model itself gives, i.e. the error due to co-simulation alone (coupling and
-sampling at communication points), estimated against
-- 'reference': strong coupling of the same FMUs (one ODE, tight tolerance), or
-- 'doubling': the same algorithm with half the step (fixed step; Richardson extrapolation with
-  the method's order) or with a ten times tighter tolerance (adaptive)."""
+sampling at communication points).
+
+API (for run metadata and summaries)::
+
+    from impactsim.master import certify
+    cert = certify(spec, result, "joint.measured_torque", method="doubling", horizon=0.1)
+    cert.max_rel_error, cert.max_abs_error, cert.n_peaks, cert.unmatched, cert.holds(0.005)
+    cert.to_dict()  # JSON-serialisable, for metadata.json
+
+`certify(system, result, signal, method=..., threshold=20.0, horizon=None, reference=None)`:
+
+- method 'reference': against strong coupling of the same FMUs (all as one ODE, DOP853,
+  rtol <= 1e-10, sampled every `reference_interval`). Exact but slow (~100 s per simulated
+  second for the hammer + bar system); pass `reference=` to reuse a strong run.
+- method 'doubling': the same algorithm rerun with half the step (fixed step: Richardson
+  extrapolation with the method's order) or a ten times tighter tolerance (adaptive): about
+  2-3x the cost of the run over the horizon.
+- `horizon` [s]: certify only the impacts in the first `horizon` seconds (the reruns stop
+  there), which bounds the cost for long runs (a tightening to 25 kN lasts seconds); the
+  coupling error of an impact depends on the local dynamics, so the first impacts are
+  representative of the rest at the same settings.
+
+Peaks are the pulse maxima of `impactsim.pulses.detect_pulses` (same rules as everywhere in
+the project); each peak is paired with the reference peak nearest in time within `window`.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from impactsim.pulses import detect_pulses
 
 from .result import Result
 from .spec import SystemSpec
@@ -34,28 +57,31 @@ class Certificate:
     unmatched: int = 0  # peaks present in only one of the two runs: a missed or extra impact
     reference_wall_time: float = 0.0
 
+    horizon: float | None = None
+
     def holds(self, rel_tol: float) -> bool:
         return self.n_peaks > 0 and self.unmatched == 0 and self.max_rel_error <= rel_tol
 
+    def to_dict(self) -> dict[str, object]:
+        return {"signal": self.signal, "method": self.method, "n_peaks": self.n_peaks,
+                "max_abs_error": self.max_abs_error, "max_rel_error": self.max_rel_error,
+                "unmatched_peaks": self.unmatched, "horizon_s": self.horizon,
+                "reference_wall_time_s": self.reference_wall_time,
+                "peaks": [{"time": p.time, "value": p.value, "reference": p.reference,
+                           "error": p.error} for p in self.peaks]}
+
 
 def find_peaks(t: np.ndarray, y: np.ndarray, threshold: float, separation: float) -> np.ndarray:
-    """Indices of pulse maxima: local maxima above `threshold`; within `separation` only the
-    largest counts (one pulse, one peak; the grid can be nonuniform)."""
+    """Indices of the pulse maxima (detect_pulses: pulses above `threshold`, crossings within
+    `separation` of the previous pulse are the same impact)."""
     if y.size < 3:
         return np.zeros(0, dtype=int)
-    k = np.flatnonzero((y[1:-1] >= y[:-2]) & (y[1:-1] > y[2:]) & (y[1:-1] > threshold)) + 1
-    keep: list[int] = []
-    for i in k:
-        if keep and t[i] - t[keep[-1]] < separation:
-            if y[i] > y[keep[-1]]:
-                keep[-1] = int(i)
-        else:
-            keep.append(int(i))
-    return np.array(keep, dtype=int)
+    p = detect_pulses(t, y, threshold=threshold, merge_gap=separation)
+    return np.searchsorted(t, p.t_peak.to_numpy()).astype(int)
 
 
 def compare_peaks(res: Result, ref: Result, signal: str, threshold: float, window: float,
-                  separation: float = 5e-4, richardson: float | None = None
+                  separation: float = 2e-3, richardson: float | None = None
                   ) -> tuple[list[PeakError], int]:
     """Each peak of `res` against the nearest peak of `ref` within `window` in time (impact
     times drift a little between runs, so peaks are paired, not sampled at the same time).
@@ -64,6 +90,10 @@ def compare_peaks(res: Result, ref: Result, signal: str, threshold: float, windo
     t, y = res.time, res[signal]
     tr, yr = ref.time, ref[signal]
     pk, pr = find_peaks(t, y, threshold, separation), find_peaks(tr, yr, threshold, separation)
+    # only the reference peaks inside the interval both runs cover
+    t_end = min(t[-1], tr[-1])
+    pk = pk[t[pk] <= t_end]
+    pr = pr[(tr[pr] >= t[0]) & (tr[pr] <= t_end)]
     out, used = [], set()
     for i in pk:
         if pr.size == 0:
@@ -81,24 +111,34 @@ def compare_peaks(res: Result, ref: Result, signal: str, threshold: float, windo
 
 
 def certify(system: SystemSpec, result: Result, signal: str, method: str = "reference",
-            threshold: float | None = None, window: float = 2e-3, separation: float = 5e-4,
-            reference_interval: float = 2e-6) -> Certificate:
-    """Certificate for `result` (a run of `system`). `threshold` defaults to half the largest
-    value of the signal; peaks closer than `separation` are one pulse; a peak's partner in the
-    reference must lie within `window`. The reference is sampled every `reference_interval`,
-    which bounds its own sampling error of a peak (about (pi*dt/pulse)^2/2)."""
+            threshold: float | None = 20.0, window: float = 2e-3, separation: float = 2e-3,
+            reference_interval: float = 5e-6, horizon: float | None = None,
+            reference: Result | None = None) -> Certificate:
+    """Certificate for `result` (a run of `system`), see the module docstring. `threshold`
+    None means half the largest value of the signal; peaks closer than `separation` are one
+    pulse; a peak's partner must lie within `window`. The reference is sampled every
+    `reference_interval`, which bounds its own sampling error of a peak (about
+    (pi*dt/pulse)^2/2)."""
     from . import run
 
     y = result[signal]
     thr = 0.5 * float(np.max(y)) if threshold is None else threshold
     st = system.settings
+    t_end = float(result.time[-1]) if horizon is None else min(float(result.time[-1]),
+                                                               system.start_time + horizon)
+    res = result
+    if horizon is not None:
+        keep = result.time <= t_end * (1 + 1e-12)
+        res = Result(result.time[keep], {signal: y[keep]}, result.algorithm,
+                     result.macro_steps, result.wall_time)
+    base = system.model_copy(update={"stop_time": t_end, "outputs": [signal]})
     if method == "reference":
-        ref_sys = system.model_copy(update={
-            "algorithm": "strong", "outputs": [signal],
-            "settings": st.model_copy(update={"output_interval": reference_interval,
-                                              "solver_rtol": min(st.solver_rtol, 1e-10)})})
-        ref = run(ref_sys)
-        peaks, unmatched = compare_peaks(result, ref, signal, thr, window, separation)
+        if reference is None:
+            reference = run(base.model_copy(update={
+                "algorithm": "strong",
+                "settings": st.model_copy(update={"output_interval": reference_interval,
+                                                  "solver_rtol": min(st.solver_rtol, 1e-10)})}))
+        peaks, unmatched = compare_peaks(res, reference, signal, thr, window, separation)
         label = "strong-coupling reference (all FMUs as one ODE, DOP853)"
     elif method == "doubling":
         if system.algorithm == "adaptive":
@@ -110,13 +150,12 @@ def certify(system: SystemSpec, result: Result, signal: str, method: str = "refe
             p = 1 + st.extrapolation
             rich = 2.0 ** p
             label = f"step doubling, Richardson with order {p}"
-        ref = run(system.model_copy(update={"outputs": [signal],
-                                            "settings": st.model_copy(update=upd)}))
-        peaks, unmatched = compare_peaks(result, ref, signal, thr, window, separation, rich)
+        reference = run(base.model_copy(update={"settings": st.model_copy(update=upd)}))
+        peaks, unmatched = compare_peaks(res, reference, signal, thr, window, separation, rich)
     else:
         raise ValueError(f"method must be 'reference' or 'doubling', not {method!r}")
     errs = np.array([abs(p.error) for p in peaks])
     rel = np.array([abs(p.error) / max(abs(p.reference), 1e-300) for p in peaks])
     return Certificate(signal, label, len(peaks), float(errs.max()) if errs.size else np.nan,
                        float(rel.max()) if rel.size else np.nan, tuple(peaks), unmatched,
-                       ref.wall_time)
+                       reference.wall_time, horizon)

@@ -89,20 +89,26 @@ def build_wiring(slaves: Mapping[str, Slave], connections: Sequence[Connection],
         di.append(dst.inputs.index(c.dst_var))
     links = {d: [Link(s, np.array(si, dtype=int), np.array(di, dtype=int))
                  for s, (si, di) in by_src.items()] for d, by_src in per_dst.items()}
-    # dst needs src's outputs first if some output of dst depends directly on an input from src
+    # dst needs src's outputs first if a CONNECTED output of dst depends directly on an input
+    # from src (an output nobody reads, e.g. a joint's measured torque = drive torque, makes no
+    # loop; it is re-read once the inputs are final, see Coupler.resolve)
+    used = {(c.src_fmu, c.src_var) for c in connections}
     deps: dict[str, set[str]] = {n: set() for n in names}
     feeds: dict[str, bool] = {}
+    feeds_used: dict[str, bool] = {}
     for d in names:
-        direct = set().union(*slaves[d].feedthrough.values()) if slaves[d].feedthrough else set()
-        feeds[d] = bool(direct)
+        ft = slaves[d].feedthrough
+        feeds[d] = any(ft.values())
+        direct = set().union(*[v for o, v in ft.items() if (d, o) in used])
+        feeds_used[d] = bool(direct)
         for lk in links[d]:
             if any(slaves[d].inputs[i] in direct for i in lk.dst_idx):
                 deps[d].add(lk.src)
     order = _toposort(names, deps)
     if gs_order is None:
-        # slaves whose outputs depend only on their states first: the later ones then get exact
-        # end-of-step values to interpolate their inputs with
-        gs = sorted(names, key=lambda n: (feeds[n], names.index(n)))
+        # slaves whose exchanged outputs depend only on their states first: the later ones
+        # then get exact end-of-step values to interpolate their inputs with
+        gs = sorted(names, key=lambda n: (feeds_used[n], names.index(n)))
     else:
         if sorted(gs_order) != sorted(names):
             raise CoSimulationError(None, None, f"Gauss-Seidel order {list(gs_order)} must list "

@@ -73,6 +73,9 @@ class Coupler:
                 if not np.array_equal(u, self.u[n]):
                     self.u[n] = u
                     self.slaves[n].set_inputs(u)
+                    if self.w.feeds_through.get(n, True):
+                        # outputs no one reads may depend on these inputs: record them right
+                        self.y[n] = self.slaves[n].get_outputs()
 
     def slope(self, n: str) -> np.ndarray | None:
         """Input derivative for order-1 extrapolation, from the last two communication points."""

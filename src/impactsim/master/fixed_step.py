@@ -56,17 +56,21 @@ def run_fixed(c: Coupler, rec: Recorder, t1: float, h: float, step: StepFn,
               bonds: Sequence[PowerBond], progress: Progress) -> dict[str, Any]:
     t0 = c.t
     n = max(1, math.ceil((t1 - t0) / h - 1e-9))
-    rec.sample(c.t, c.y)
     e_sum = np.zeros(len(bonds))
-    for k in range(1, n + 1):
-        # communication points from the index, so rounding does not accumulate
-        t_next = t1 if k == n else t0 + k * h
-        end = step(c, t_next - c.t)
-        if bonds:
-            e_sum += np.abs(energy_residual(c, bonds, end, t_next - c.t_prev))
-        c.t = t_next
-        rec.sample(c.t, c.y)
-        progress.to(c.t)
-    return {"macro_steps": n, "step_sizes": np.diff(np.array(rec.t)),
+    done = 0
+    if not rec.sample(c.t, c.y):
+        for k in range(1, n + 1):
+            # communication points from the index, so rounding does not accumulate
+            t_next = t1 if k == n else t0 + k * h
+            end = step(c, t_next - c.t)
+            if bonds:
+                e_sum += np.abs(energy_residual(c, bonds, end, t_next - c.t_prev))
+            c.t = t_next
+            done = k
+            stop = rec.sample(c.t, c.y)
+            progress.to(c.t)
+            if stop:
+                break
+    return {"macro_steps": done, "step_sizes": np.diff(np.array(rec.t)),
             "energy_residual": {bond_label(b): float(e)
                                 for b, e in zip(bonds, e_sum, strict=True)}}

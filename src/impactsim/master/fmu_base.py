@@ -5,8 +5,11 @@ FMU state, and FMI errors turned into CoSimulationError naming the FMU, time and
 from __future__ import annotations
 
 import ctypes
+import itertools
+import math
 import re
 import shutil
+import weakref
 from collections import deque
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -19,6 +22,36 @@ from fmpy import extract, read_model_description
 from .errors import CoSimulationError
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+
+# fmpy's FMI 2 logger proxy (fmpy.logging.addLoggerProxy) keeps ONE process-global pointer to the
+# Python logger of the last struct registered with it and sends every FMI 2 FMU's messages there.
+# So there is one logger for the whole process, alive as long as the process, that dispatches on
+# componentEnvironment (the runtime passes back the one given at instantiation). A per-instance
+# logger would receive other instances' messages and, once collected, leave the global dangling:
+# the next FMI 2 error of any FMU in the process then segfaults (issue #2).
+_FMI2_INSTANCES: dict[int, weakref.ReferenceType] = {}
+_FMI2_KEYS = itertools.count(1)
+
+
+def _fmi2_log(env: Any, inst: bytes, status: int, category: bytes, message: bytes) -> None:
+    ref = _FMI2_INSTANCES.get(env or 0)
+    owner = ref() if ref is not None else None
+    if owner is None:  # an FMU instantiated with fmpy's default callbacks
+        from fmpy.fmi1 import printLogMessage
+        printLogMessage(env, inst, status, category, message)
+    else:
+        owner._log_message(status, category, message)
+
+
+_FMI2_LOGGER: Any = None
+
+
+def _fmi2_logger() -> Any:
+    global _FMI2_LOGGER
+    if _FMI2_LOGGER is None:
+        from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+        _FMI2_LOGGER = fmi2CallbackLoggerTYPE(_fmi2_log)
+    return _FMI2_LOGGER
 
 
 class VrBuffer:
@@ -150,17 +183,16 @@ class FmuBase:
                     fmi2CallbackAllocateMemoryTYPE,
                     fmi2CallbackFreeMemoryTYPE,
                     fmi2CallbackFunctions,
-                    fmi2CallbackLoggerTYPE,
                 )
                 from fmpy.logging import addLoggerProxy
 
-                def log2(comp: Any, inst: bytes, status: int, category: bytes,
-                         message: bytes) -> None:
-                    self._log_message(status, category, message)
+                self._fmi2_key = next(_FMI2_KEYS)
+                _FMI2_INSTANCES[self._fmi2_key] = weakref.ref(self)
                 cb = fmi2CallbackFunctions()
-                cb.logger = fmi2CallbackLoggerTYPE(log2)
+                cb.logger = _fmi2_logger()
                 cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
                 cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+                cb.componentEnvironment = ctypes.c_void_p(self._fmi2_key)
                 addLoggerProxy(ctypes.byref(cb))
                 self._callbacks = cb  # the FMU keeps a pointer: keep it alive
                 fmu.instantiate(callbacks=cb, loggingOn=False)
@@ -201,6 +233,7 @@ class FmuBase:
         except Exception:  # noqa: S110 - closing after a failure must not mask it
             pass
         shutil.rmtree(self._unzipdir, ignore_errors=True)
+        _FMI2_INSTANCES.pop(getattr(self, "_fmi2_key", 0), None)
 
     # ---- values ------------------------------------------------------------------------------
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
@@ -213,24 +246,26 @@ class FmuBase:
         with self.guard("reading variables"):
             return self.fmu.getFloat64(list(vrs)) if self.fmi3 else self.fmu.getReal(list(vrs))
 
+    # raw ctypes calls with the status checked here: these run several times per macro step
     def _get_buf(self, buf: VrBuffer) -> np.ndarray:
         if buf.n:
-            f = self.fmu.fmi3GetFloat64 if self.fmi3 else self.fmu.fmi2GetReal
-            if self.fmi3:
-                f(self.fmu.component, buf.vr, buf.n, buf.ptr, buf.n)
-            else:
-                f(self.fmu.component, buf.vr, buf.n, buf.ptr)
+            f = self.fmu._functions["fmi3GetFloat64" if self.fmi3 else "fmi2GetReal"]
+            args = (buf.n,) if self.fmi3 else ()
+            if f(self.fmu.component, buf.vr, buf.n, buf.ptr, *args) > 1:
+                raise self.fail("reading variables")
         return buf.values[:buf.n]
 
     def _set_buf(self, buf: VrBuffer, values: np.ndarray) -> None:
         if buf.n:
             buf.values[:buf.n] = values
-            if self.fmi3:
-                self.fmu.fmi3SetFloat64(self.fmu.component, buf.vr, buf.n, buf.ptr, buf.n)
-            else:
-                self.fmu.fmi2SetReal(self.fmu.component, buf.vr, buf.n, buf.ptr)
+            f = self.fmu._functions["fmi3SetFloat64" if self.fmi3 else "fmi2SetReal"]
+            args = (buf.n,) if self.fmi3 else ()
+            if f(self.fmu.component, buf.vr, buf.n, buf.ptr, *args) > 1:
+                raise self.fail("setting inputs")
 
     def checked(self, names: Sequence[str], values: np.ndarray, what: str) -> np.ndarray:
+        if math.isfinite(sum(values.tolist())):  # one NaN/Inf makes the sum non-finite
+            return values
         bad = ~np.isfinite(values)
         if np.any(bad):
             k = int(np.argmax(bad))
@@ -239,9 +274,7 @@ class FmuBase:
 
     def get_outputs(self) -> np.ndarray:
         """All outputs (in `self.outputs` order), checked finite."""
-        with self.guard("reading outputs"):
-            y = self._get_buf(self._out).copy()
-        return self.checked(self.outputs, y, "output")
+        return self.checked(self.outputs, self._get_buf(self._out).copy(), "output")
 
     # ---- FMU state ---------------------------------------------------------------------------
     def get_fmu_state(self) -> Any:

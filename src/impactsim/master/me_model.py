@@ -3,6 +3,7 @@ Model Exchange slaves and strong coupling."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -22,57 +23,58 @@ class MeModel(FmuBase):
         self._dx = np.zeros(max(1, self.nx))
         self._z = np.zeros(max(1, self.nz))
         self._xp, self._dxp, self._zp = (array_ptr(a) for a in (self._x, self._dx, self._z))
-        f = self.fmu
-        if self.fmi3:
-            self._set_time, self._set_x = f.fmi3SetTime, f.fmi3SetContinuousStates
-            self._get_dx = f.fmi3GetContinuousStateDerivatives
-            self._get_z = f.fmi3GetEventIndicators
-            self._get_x = f.fmi3GetContinuousStates
-        else:
-            self._set_time, self._set_x = f.fmi2SetTime, f.fmi2SetContinuousStates
-            self._get_dx, self._get_z = f.fmi2GetDerivatives, f.fmi2GetEventIndicators
-            self._get_x = f.fmi2GetContinuousStates
+        # raw ctypes functions: these calls are the inner loop of every ODE solve, and fmpy's
+        # wrappers (argument logging, exceptions) cost more than the model evaluation
+        f = self.fmu._functions
+        p = "fmi3" if self.fmi3 else "fmi2"
+        self._set_time = f[f"{p}SetTime"]
+        self._set_x = f[f"{p}SetContinuousStates"]
+        self._get_dx = f["fmi3GetContinuousStateDerivatives" if self.fmi3 else "fmi2GetDerivatives"]
+        self._get_z = f[f"{p}GetEventIndicators"]
+        self._get_x = f[f"{p}GetContinuousStates"]
+        self._comp = self.fmu.component
+        self._dx_names = [f"der({s})" for s in self._states] or ["der(x)"] * self.nx
         # initialization ends in event mode: settle the modes, then integrate
         self.update_discrete()
         self.enter_continuous()
 
-    # the calls below are the inner loop of every ODE solve: raw ctypes, no extra checks
     def set_time(self, t: float) -> None:
         self.time = t
-        with self.guard("setting the time"):
-            self._set_time(self.fmu.component, t)
+        if self._set_time(self._comp, t) > 1:
+            raise self.fail("setting the time")
 
     def set_x(self, x: np.ndarray) -> None:
         if self.nx:
             self._x[:self.nx] = x
-            with self.guard("setting the states"):
-                self._set_x(self.fmu.component, self._xp, self.nx)
+            if self._set_x(self._comp, self._xp, self.nx) > 1:
+                raise self.fail("setting the states")
 
     def get_x(self) -> np.ndarray:
         if not self.nx:
             return np.zeros(0)
-        with self.guard("reading the states"):
-            self._get_x(self.fmu.component, self._xp, self.nx)
+        if self._get_x(self._comp, self._xp, self.nx) > 1:
+            raise self.fail("reading the states")
         return self._x[:self.nx].copy()
 
     def get_dx(self) -> np.ndarray:
         if not self.nx:
             return np.zeros(0)
-        with self.guard("evaluating the derivatives"):
-            self._get_dx(self.fmu.component, self._dxp, self.nx)
-        return self.checked([f"der({s})" for s in self._states] or ["der(x)"] * self.nx,
-                            self._dx[:self.nx].copy(), "derivative")
+        if self._get_dx(self._comp, self._dxp, self.nx) > 1:
+            raise self.fail("evaluating the derivatives")
+        dx = self._dx[:self.nx].copy()
+        if not math.isfinite(sum(dx.tolist())):
+            self.checked(self._dx_names, dx, "derivative")
+        return dx
 
     def get_z(self) -> np.ndarray:
         if not self.nz:
             return np.zeros(0)
-        with self.guard("evaluating the event indicators"):
-            self._get_z(self.fmu.component, self._zp, self.nz)
+        if self._get_z(self._comp, self._zp, self.nz) > 1:
+            raise self.fail("evaluating the event indicators")
         return self._z[:self.nz].copy()
 
     def set_inputs(self, u: np.ndarray) -> None:
-        with self.guard("setting inputs"):
-            self._set_buf(self._in, u)
+        self._set_buf(self._in, u)
 
     # ---- events ------------------------------------------------------------------------------
     def enter_event_mode(self) -> None:

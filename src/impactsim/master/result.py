@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .errors import CoSimulationError
-from .spec import split_ref
+from .spec import StopCondition, split_ref
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -50,12 +50,18 @@ class Result:
 
 class Recorder:
     """Samples signals; outputs come from the exchanged (consistent) values, any other variable
-    is read from the FMU."""
+    is read from the FMU. With a stop condition, `sample` returns True once it holds (the
+    condition's signal is recorded too) and `stopped_at` is that sample's time."""
 
     def __init__(self, refs: Sequence[str], outputs_of: Mapping[str, Sequence[str]],
                  read: Callable[[str, list[int]], list[float]],
-                 vr_of: Callable[[str, str], int]) -> None:
+                 vr_of: Callable[[str, str], int], stop: StopCondition | None = None) -> None:
         self.refs = list(refs)
+        self.stop = stop
+        self.stopped_at: float | None = None
+        if stop is not None and stop.signal not in self.refs:
+            self.refs.append(stop.signal)
+        self._stop_k = self.refs.index(stop.signal) if stop is not None else -1
         self._from_y: list[tuple[int, str, int]] = []
         self._from_fmu: dict[str, tuple[list[int], list[int]]] = {}
         for k, ref in enumerate(self.refs):
@@ -72,14 +78,30 @@ class Recorder:
         self.t: list[float] = []
         self.rows: list[np.ndarray] = []
 
-    def sample(self, t: float, y: Mapping[str, np.ndarray]) -> None:
+    def row(self, y: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The signals now: exchanged outputs `y`, other variables as the FMUs hold them."""
         row = np.empty(len(self.refs))
         for k, inst, i in self._from_y:
             row[k] = y[inst][i]
         for inst, (ks, vrs) in self._from_fmu.items():
             row[ks] = self._read(inst, vrs)
+        return row
+
+    def sample(self, t: float, y: Mapping[str, np.ndarray]) -> bool:
+        return self.append(t, self.row(y))
+
+    def append(self, t: float, row: np.ndarray) -> bool:
         self.t.append(t)
         self.rows.append(row)
+        if self.stop is not None and self.stop.holds(float(row[self._stop_k])):
+            self.stopped_at = t
+            return True
+        return False
+
+    def stop_info(self, t_end: float) -> dict[str, object]:
+        if self.stopped_at is not None:
+            return {"stop_reason": "condition", "stopped_at": self.stopped_at}
+        return {"stop_reason": "stop_time", "stopped_at": t_end}
 
     def truncate(self, n: int) -> None:
         del self.t[n:]

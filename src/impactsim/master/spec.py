@@ -60,25 +60,53 @@ class PowerBond(BaseModel):
         return self
 
 
+class StopCondition(BaseModel):
+    """End the run at the first communication point (strong coupling: output point) where
+    `signal op value` holds, e.g. StopCondition(signal="joint.preload", op=">=", value=25000.0).
+    The signal is recorded even if it is not among the outputs."""
+
+    model_config = ConfigDict(frozen=True)
+    signal: str
+    op: Literal[">=", ">", "<=", "<"] = ">="
+    value: float
+
+    @model_validator(mode="after")
+    def _ref(self) -> StopCondition:
+        split_ref(self.signal)
+        return self
+
+    def holds(self, x: float) -> bool:
+        if self.op == ">=":
+            return x >= self.value
+        if self.op == ">":
+            return x > self.value
+        if self.op == "<=":
+            return x <= self.value
+        return x < self.value
+
+
 class Settings(BaseModel):
     """Algorithm settings; each algorithm reads the fields it needs."""
 
     model_config = ConfigDict(extra="forbid")
-    step: float = Field(1e-4, gt=0, description="fixed communication step; first step (adaptive)")
-    extrapolation: Literal[0, 1] = Field(0, description="input extrapolation order")
+    # defaults: a medium-speed impact (~0.3 ms pulse, stiff socket contact) within 0.5 % of
+    # the strong-coupling peak torque (tests/master/test_hammer_bar.py)
+    step: float = Field(5e-6, gt=0, description="fixed communication step; first step (adaptive)")
+    extrapolation: Literal[0, 1] = Field(1, description="input extrapolation order")
     order: list[str] | None = Field(None, description="Gauss-Seidel order of instances")
     exchange: Literal["consistent", "after_step"] = Field(
         "consistent", description="outputs made consistent with the new inputs at each "
         "communication point (feedthrough order), or passed on as read after the step")
     # adaptive communication step
     base: Literal["jacobi", "gauss_seidel"] = "jacobi"
-    error_estimate: Literal["doubling", "energy", "both"] = "doubling"
-    rtol: float = Field(1e-3, gt=0, description="relative tolerance (to the signal's range)")
+    error_estimate: Literal["doubling", "prediction", "energy", "both"] = "prediction"
+    rtol: float = Field(1e-4, gt=0, description="relative tolerance (to the signal's range)")
     atol: float = Field(1e-6, gt=0, description="absolute tolerance on coupled outputs")
     power_atol: float = Field(1e-3, gt=0, description="absolute tolerance on mean power, W")
     power_bonds: list[PowerBond] = Field(default_factory=list)
     h_min: float = Field(1e-8, gt=0)
-    h_max: float = Field(1e-2, gt=0)
+    # shorter than an impact, so no step can hold the coupled inputs across a whole impact
+    h_max: float = Field(5e-4, gt=0)
     # local solvers (Model Exchange FMUs in co-simulation; strong coupling)
     solver_rtol: float = Field(1e-8, gt=0)
     solver_atol: float = Field(1e-10, gt=0)
@@ -95,12 +123,14 @@ class SystemSpec(BaseModel):
     kinds: dict[str, Literal["cs", "me"]] = Field(default_factory=dict)
     parameters: dict[str, dict[str, float]] = Field(default_factory=dict)
     connections: list[Connection] = Field(default_factory=list)
-    algorithm: Algorithm = "jacobi"
+    algorithm: Algorithm = "adaptive"
     settings: Settings = Field(default_factory=Settings)
     start_time: float = 0.0
     stop_time: float = 1.0
     outputs: list[str] = Field(default_factory=list, description="'instance.var'; empty = all "
                                "outputs of all instances")
+    stop_when: StopCondition | None = Field(None, description="end the run early when this "
+                                            "holds at a communication point")
 
     @model_validator(mode="after")
     def _consistent(self) -> SystemSpec:
@@ -121,6 +151,9 @@ class SystemSpec(BaseModel):
         for ref in self.outputs:
             if split_ref(ref)[0] not in names:
                 raise ValueError(f"output {ref!r}: unknown instance")
+        if self.stop_when is not None and split_ref(self.stop_when.signal)[0] not in names:
+            raise ValueError(f"stop_when signal {self.stop_when.signal!r}: unknown instance "
+                             f"(known: {sorted(names)})")
         return self
 
     def kind(self, instance: str) -> str:

@@ -26,6 +26,12 @@ class StrongSystem:
         off = np.cumsum([0] + [m.nx for m in models.values()])
         self.sl = {n: slice(int(off[k]), int(off[k + 1])) for k, n in enumerate(models)}
         self.nx = int(off[-1])
+        w = wiring
+        pos = {n: k for k, n in enumerate(w.resolve_order)}
+        self._first = [(n, bool(w.links[n]) and w.feeds_through.get(n, True))
+                       for n in w.resolve_order]
+        self._late = [n for n in w.resolve_order if w.links[n] and (
+            not w.feeds_through.get(n, True) or any(pos[lk.src] > pos[n] for lk in w.links[n]))]
 
     def x0(self) -> np.ndarray:
         return np.concatenate([m.get_x() for m in self.models.values()]) if self.nx \
@@ -38,20 +44,20 @@ class StrongSystem:
         return u
 
     def _resolve(self) -> None:
-        for n in self.w.resolve_order:
+        # in feedthrough order: a model whose outputs depend on its inputs gets them before
+        # its outputs are read; models evaluated before all their sources (no feedthrough,
+        # so their outputs stand) get their final inputs afterwards, for their derivatives
+        for n, set_first in self._first:
             m = self.models[n]
-            if self.w.links[n]:
+            if set_first:
                 self.u[n] = self._gather(n)
                 m.set_inputs(self.u[n])
             self.y[n] = m.get_outputs()
-        # models evaluated before their sources' outputs were final (no feedthrough, so their
-        # outputs stand) still need the final inputs for their derivatives
-        for n in self.w.resolve_order:
-            if self.w.links[n]:
-                u = self._gather(n)
-                if not np.array_equal(u, self.u[n]):
-                    self.u[n] = u
-                    self.models[n].set_inputs(u)
+        for n in self._late:
+            self.u[n] = self._gather(n)
+            self.models[n].set_inputs(self.u[n])
+            if self.w.feeds_through.get(n, True):
+                self.y[n] = self.models[n].get_outputs()
 
     def at(self, t: float, x: np.ndarray) -> None:
         for n, m in self.models.items():
@@ -89,13 +95,18 @@ class StrongSystem:
         return self.x0()
 
 
+class _Stop(Exception):
+    """Raised from the step callback to end the integration at a met stop condition."""
+
+
 def run_strong(system: StrongSystem, rec: Recorder, t0: float, t1: float, dt_out: float,
                method: str, rtol: float, atol: float, progress: Progress) -> dict[str, Any]:
     x = system.x0()
     nominal = np.maximum(np.abs(x), 1.0)
     x = system.on_event(t0, x)  # modes consistent with the coupled start values
     system.at(t0, x)
-    rec.sample(t0, system.y)
+    if rec.sample(t0, system.y):
+        return {"macro_steps": 0, "solver_steps": 0, "events": 0}
     n_out = max(1, int(round((t1 - t0) / dt_out)))
     grid = t0 + (t1 - t0) * np.arange(1, n_out + 1) / n_out
     nxt = [0]
@@ -104,15 +115,21 @@ def run_strong(system: StrongSystem, rec: Recorder, t0: float, t1: float, dt_out
         while nxt[0] < n_out and grid[nxt[0]] <= tb * (1 + 1e-15):
             tg = grid[nxt[0]]
             system.at(tg, dense(tg))
-            rec.sample(tg, system.y)
             nxt[0] += 1
+            if rec.sample(tg, system.y):
+                progress.to(tg)
+                raise _Stop
         progress.to(tb)
 
     problem = Problem(system.rhs, system.indicators if system.indicators(t0, x).size else None,
                       system.on_event, on_step)
-    out = integrate(problem, t0, x, t1, method=method, rtol=rtol, atol=atol * nominal)
+    try:
+        out = integrate(problem, t0, x, t1, method=method, rtol=rtol, atol=atol * nominal)
+    except _Stop:
+        return {"macro_steps": 0, "solver_steps": None, "events": None}
     while nxt[0] < n_out:  # the last grid point can sit a rounding error beyond the last step
         system.at(grid[nxt[0]], out.y)
-        rec.sample(grid[nxt[0]], system.y)
         nxt[0] += 1
+        if rec.sample(grid[nxt[0] - 1], system.y):
+            break
     return {"macro_steps": 0, "solver_steps": out.n_steps, "events": out.n_events}

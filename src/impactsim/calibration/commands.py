@@ -1,0 +1,98 @@
+"""`impactsim calibrate` and `impactsim validate` (registered in impactsim/cli.py)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .config import ConfigError, load_config
+from .engine import REPO, EngineError
+from .execution import CheckpointError, Runner, _atomic_write, _json_safe
+from .reference import ReferenceError, bundle_targets, table1_targets
+from .steps import calibrate, signature
+
+ERRORS = (ConfigError, ReferenceError, CheckpointError, EngineError, KeyError)
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, help="calibration YAML (default: the package's calibration.yaml)")
+    p.add_argument("--scheduler", default="local",
+                   help="Dask scheduler address (tcp://host:port); default: a LocalCluster")
+    p.add_argument("--workers", type=int, default=2, help="LocalCluster workers")
+    p.add_argument("--resume", action="store_true",
+                   help="continue from the checkpoint (a finished one is replayed without simulating)")
+    p.add_argument("--fresh", action="store_true", help="delete an existing checkpoint and start over")
+    p.add_argument("--no-progress", action="store_true")
+
+
+def add_parsers(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("calibrate", help="state-focused calibration against Table 1 or a measurement bundle")
+    _common(p)
+    p.add_argument("--speed", default="medium", choices=("slow", "medium", "fast"),
+                   help="Table 1 row to calibrate on (ignored with --bundle)")
+    p.add_argument("--bundle", type=Path, help="measurement bundle folder (impact-measurement/1)")
+    p.add_argument("--out", type=Path, default=REPO / "results" / "calibration")
+    p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("validate", help="calibrate on medium, predict slow and fast, compare with Table 1")
+    _common(p)
+    p.add_argument("--out", type=Path, default=REPO / "results" / "validation")
+    p.add_argument("--prediction-runs", type=int, default=30, help="Monte-Carlo runs per speed")
+    p.add_argument("--no-bolted", action="store_true", help="skip the bolted-joint run")
+    p.set_defaults(func=cmd_validate)
+
+
+def _guarded(fn):  # noqa: ANN001, ANN202
+    def run(args: argparse.Namespace) -> int:
+        try:
+            return fn(args)
+        except ERRORS as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+    return run
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    cfg = load_config(args.config)
+    if args.bundle:
+        speed, targets = bundle_targets(args.bundle, t_min=cfg.engine.t_settle)
+    else:
+        speed, targets = args.speed, table1_targets(args.speed)
+    args.out.mkdir(parents=True, exist_ok=True)
+    ck = args.out / f"checkpoint_{speed}.json"
+    if args.fresh:
+        ck.unlink(missing_ok=True)
+    with Runner(cfg.make_engine(), checkpoint=ck,
+                scheduler=args.scheduler, workers=args.workers, progress=not args.no_progress,
+                signature=signature(cfg, targets, speed), resume=args.resume) as runner:
+        res = calibrate(cfg, targets, speed, runner)
+    path = args.out / f"calibration_{speed}.json"
+    _atomic_write(path, json.dumps(_json_safe(res.as_dict()), indent=2))
+    for s in res.steps:
+        print(f"[{s.name}] fitted {s.fitted or '-'}; not determined by the data: {s.kept or '-'}"
+              + (f" ({s.note})" if s.note else ""))
+    for t in res.targets:
+        sim = res.features.get(t["name"], float("nan"))
+        print(f"  {t['name']:<14} target {t['value']:.5g}  simulated {sim:.5g}")
+    print(f"values: {json.dumps(res.values)}\n{len(res.failures)} failed evaluation(s); wrote {path}")
+    return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from .validate import table_text, validate
+
+    cfg = load_config(args.config)
+    if args.fresh:
+        (args.out / "checkpoint.json").unlink(missing_ok=True)
+    summary = validate(cfg, out=args.out, scheduler=args.scheduler, workers=args.workers,
+                       resume=args.resume, prediction_runs=args.prediction_runs,
+                       progress=not args.no_progress, bolted=not args.no_bolted)
+    print(table_text(summary))
+    print(f"wrote {args.out}")
+    return 0
+
+
+cmd_calibrate = _guarded(_calibrate)
+cmd_validate = _guarded(_validate)

@@ -1,0 +1,93 @@
+"""The calibration configuration file (default: calibration.yaml beside this module)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, Field, ValidationError
+
+from .engine import REPO, FmuEngine
+from .problem import ParamSpec
+
+DEFAULT_CONFIG = Path(__file__).with_name("calibration.yaml")
+
+
+class ConfigError(ValueError):
+    """Bad calibration configuration; the message names file, key and expectation."""
+
+
+class EngineConfig(BaseModel):
+    fmu: Path = Path("fmus/HammerOnBar.fmu")
+    t_settle: float = Field(0.15, ge=0)
+    output_interval: float = Field(2e-5, gt=0)
+    rtol: float | None = 1e-8
+    seed_parameter: str | None = None
+    fixed: dict[str, float] = Field(default_factory=dict)
+
+
+class RunsConfig(BaseModel):
+    duration: float = Field(0.45, gt=0)
+    monte_carlo_runs: int = Field(6, ge=1)
+    seed0: int = 1000
+    fd_runs: int = Field(1, ge=1)
+
+
+class StepConfig(BaseModel):
+    name: str
+    states: list[str] = Field(default_factory=list)
+    parameters: list[str] | Literal["all", "fitted"]  # fitted: those an earlier step determined
+    targets: list[str] | Literal["all"]
+    monte_carlo: bool = False
+
+
+class UniformDraw(BaseModel):
+    low: float = 0.0
+    high: float
+
+
+class CalibrationConfig(BaseModel):
+    format: Literal["impactsim-calibration/1"]
+    engine: EngineConfig = Field(default_factory=EngineConfig)
+    runs: RunsConfig = Field(default_factory=RunsConfig)
+    # FMU parameters drawn uniformly per Monte-Carlo run (phases of the per-passage scatter)
+    scatter_draws: dict[str, UniformDraw] = Field(default_factory=dict)
+    parameters: dict[str, ParamSpec]
+    steps: list[StepConfig]
+    max_nfev: int = Field(8, ge=1)
+
+    def step_parameters(self, step: StepConfig) -> list[str]:
+        if step.parameters in ("all", "fitted"):
+            return list(self.parameters)
+        return list(step.parameters)
+
+    def uniform(self) -> dict[str, tuple[float, float]]:
+        return {k: (d.low, d.high) for k, d in self.scatter_draws.items()}
+
+    def make_engine(self) -> FmuEngine:
+        fmu = self.engine.fmu if self.engine.fmu.is_absolute() else REPO / self.engine.fmu
+        return FmuEngine(fmu=fmu, t_settle=self.engine.t_settle, output_interval=self.engine.output_interval,
+                         rtol=self.engine.rtol, seed_parameter=self.engine.seed_parameter,
+                         fixed=dict(self.engine.fixed))
+
+
+def load_config(path: Path | None = None) -> CalibrationConfig:
+    path = Path(path or DEFAULT_CONFIG)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise ConfigError(f"{path}: cannot read calibration config: {e}") from e
+    try:
+        cfg = CalibrationConfig.model_validate(raw)
+    except ValidationError as e:
+        err = e.errors()[0]
+        key = ".".join(str(x) for x in err["loc"])
+        raise ConfigError(f"{path}: key '{key}': {err['msg']} (input {err.get('input')!r})") from e
+    for i, step in enumerate(cfg.steps):
+        if step.parameters not in ("all", "fitted"):
+            unknown = [p for p in step.parameters if p not in cfg.parameters]
+            if unknown:
+                raise ConfigError(f"{path}: key 'steps.{i}.parameters': {unknown} not defined under "
+                                  f"'parameters' (have {list(cfg.parameters)})")
+    return cfg

@@ -1,0 +1,158 @@
+"""Reference data: the paper's Table 1 (summary statistics per speed) and measurement bundles.
+
+Both become `Target`s for calibration: a value, a standard uncertainty (what a residual is divided
+by) and, for bounds such as the paper's "pulse duration less than 0.5 ms", a one-sided kind.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+import yaml
+from pydantic import BaseModel, Field, ValidationError
+
+from ..pulses import detect_pulses
+from .features import main_impacts
+
+REPO = Path(__file__).resolve().parents[3]
+TABLE1 = REPO / "configs" / "table1.yaml"
+SPEEDS = ("slow", "medium", "fast")
+
+
+class ReferenceError(ValueError):
+    """Unreadable reference file or bundle; the message names file, key/row and expectation."""
+
+
+class SpeedRow(BaseModel):
+    motor_speed_rpm: float = Field(gt=0)
+    n_impacts: int = Field(gt=1)
+    mean: float = Field(gt=0)
+    std: float = Field(gt=0)
+
+
+class PulseDuration(BaseModel):
+    upper_bound_s: float = Field(gt=0)
+    quote: str
+    section: str
+
+
+class Table1(BaseModel):
+    format: Literal["impactsim-reference/1"]
+    source: dict[str, str]
+    quantity: str
+    unit: str
+    speeds: dict[str, SpeedRow]
+    pulse_duration: PulseDuration
+
+
+class Target(BaseModel):
+    """One calibration target: feature `name` should equal `value` within `sigma`.
+
+    kind "upper": only values above `value` are penalised (a bound, not a measurement)."""
+    name: str
+    value: float
+    sigma: float = Field(gt=0)
+    kind: Literal["value", "upper"] = "value"
+
+    def residual(self, simulated: float) -> float:
+        if not math.isfinite(simulated):
+            return float("nan")
+        r = (simulated - self.value) / self.sigma
+        return max(r, 0.0) if self.kind == "upper" else r
+
+
+def load_table1(path: Path = TABLE1) -> Table1:
+    try:
+        raw = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise ReferenceError(f"{path}: cannot read reference file: {e}") from e
+    try:
+        table = Table1.model_validate(raw)
+    except ValidationError as e:
+        err = e.errors()[0]
+        key = ".".join(str(x) for x in err["loc"])
+        raise ReferenceError(f"{path}: key '{key}': {err['msg']}") from e
+    missing = [s for s in SPEEDS if s not in table.speeds]
+    if missing:
+        raise ReferenceError(f"{path}: key 'speeds' lacks {missing}; expected slow, medium, fast")
+    return table
+
+
+def table1_targets(speed: str, table: Table1 | None = None, *, use_width: bool = True) -> list[Target]:
+    """Targets of one speed from Table 1: mean and std of the peaks with their sampling
+    uncertainties (std/sqrt(n), std/sqrt(2(n-1))), and the pulse-duration bound."""
+    table = table or load_table1()
+    if speed not in table.speeds:
+        raise ReferenceError(f"{TABLE1}: no row for speed '{speed}' (have {sorted(table.speeds)})")
+    row = table.speeds[speed]
+    n = row.n_impacts
+    targets = [Target(name="peak_mean", value=row.mean, sigma=row.std / math.sqrt(n)),
+               Target(name="peak_std", value=row.std, sigma=row.std / math.sqrt(2.0 * (n - 1)))]
+    if use_width:
+        targets.append(Target(name="width_mean", value=table.pulse_duration.upper_bound_s,
+                              sigma=0.05 * table.pulse_duration.upper_bound_s, kind="upper"))
+    return targets
+
+
+def read_signals(bundle: Path) -> tuple[dict, pd.DataFrame]:
+    """meta.yaml + signals.csv of a measurement bundle. Uses the diagnosis helper's reader when
+    it exists (`impactsim.measurement.read_bundle`), else a minimal reader with the same checks
+    this module relies on."""
+    try:
+        from ..measurement import read_bundle  # type: ignore[attr-defined]
+    except ImportError:
+        read_bundle = None
+    if read_bundle is not None:
+        b = read_bundle(Path(bundle))
+        meta = b.meta if isinstance(b.meta, dict) else b.meta.model_dump()
+        return meta, b.data
+    bundle = Path(bundle)
+    meta_file, csv = bundle / "meta.yaml", bundle / "signals.csv"
+    try:
+        meta = yaml.safe_load(meta_file.read_text())
+        data = pd.read_csv(csv)
+    except (OSError, yaml.YAMLError, pd.errors.ParserError) as e:
+        raise ReferenceError(f"{bundle}: cannot read bundle: {e}") from e
+    for key in ("format", "rig", "speed", "sample_rate_hz"):
+        if key not in (meta or {}):
+            raise ReferenceError(f"{meta_file}: missing required key '{key}'")
+    for col in ("time_s", "torque_Nm"):
+        if col not in data.columns:
+            raise ReferenceError(f"{csv}: missing required column '{col}'")
+    return meta, data
+
+
+def bundle_pulses(bundle: Path, *, t_min: float = 0.0) -> tuple[dict, pd.DataFrame]:
+    meta, data = read_signals(bundle)
+    t = data["time_s"].to_numpy(float)
+    return meta, detect_pulses(t, data["torque_Nm"].to_numpy(float), t_min=t_min)
+
+
+def bundle_targets(bundle: Path, *, t_min: float = 0.0) -> tuple[str, list[Target]]:
+    """Targets from the per-impact features of a measured torque: mean/std of peaks, mean
+    width and mean impact interval, each with its sampling uncertainty."""
+    meta, p = bundle_pulses(bundle, t_min=t_min)
+    p = main_impacts(p)
+    if len(p) < 3:
+        raise ReferenceError(f"{bundle}: only {len(p)} impacts in torque_Nm after t={t_min} s; need >= 3")
+    n = len(p)
+    targets = []
+    for feat, col in (("peak_mean", "peak"), ("width_mean", "width"), ("interval_mean", "interval")):
+        x = p[col].dropna().to_numpy()
+        if x.size < 2:
+            continue
+        targets.append(Target(name=feat, value=float(x.mean()),
+                              sigma=max(float(x.std(ddof=1)) / math.sqrt(x.size), 1e-3 * abs(x.mean()))))
+    s = float(p["peak"].std(ddof=1))
+    targets.append(Target(name="peak_std", value=s, sigma=max(s / math.sqrt(2.0 * (n - 1)), 1e-3)))
+    return str(meta["speed"]), targets
+
+
+def summary(peaks: np.ndarray) -> dict[str, float]:
+    peaks = np.asarray(peaks, float)
+    return {"n": int(peaks.size), "mean": float(peaks.mean()) if peaks.size else float("nan"),
+            "std": float(peaks.std(ddof=1)) if peaks.size > 1 else float("nan")}

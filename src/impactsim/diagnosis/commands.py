@@ -1,0 +1,48 @@
+"""`impactsim diagnose CASE_DIR --out OUT_DIR` (registered in cli.py)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .effects import EFFECTS
+
+
+def add_parsers(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("diagnose", help="locate and explain the sim-to-real gap of a diagnosis case")
+    p.add_argument("case", help="case folder (impact-diagnosis-case/2)")
+    p.add_argument("--out", required=True, help="output folder for diagnosis.json, report.html, figures")
+    p.add_argument("--reference", help="compare against another measured case instead of simulating "
+                   "(localisation only)")
+    p.add_argument("--no-fit", action="store_true", help="locate the gap only, do not fit candidates")
+    p.add_argument("--effects", help=f"comma-separated subset of {','.join(EFFECTS)}")
+    p.add_argument("--max-evaluations", type=int, default=6, help="simulations per candidate fit")
+    p.add_argument("--boot", type=int, default=200, help="bootstrap replicates of the significance rule")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_diagnose)
+
+
+def _diagnose(args: argparse.Namespace) -> int:
+    from .report import ReportError
+    from .run import diagnose
+
+    effects = [e.strip() for e in args.effects.split(",")] if args.effects else None
+    unknown = [e for e in effects or [] if e not in EFFECTS]
+    if unknown:
+        print(f"error: --effects: unknown {unknown}; expected names from {list(EFFECTS)}", file=sys.stderr)
+        return 2
+    try:
+        o = diagnose(Path(args.case), Path(args.out),
+                     reference=Path(args.reference) if args.reference else None, fit=not args.no_fit,
+                     effects=effects, max_evaluations=args.max_evaluations,
+                     n_boot=args.boot, progress=not args.no_progress)
+    except (ReportError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"verdict: {o.doc['verdict']}  (gap {o.doc['baseline']['gap']})")
+    print(f"wrote {o.json_path} and {o.html_path}")
+    for m in o.missing:
+        print(f"  not done: {m}", file=sys.stderr)
+    # a partial report that still locates the gap is a result; one that compares nothing is not
+    return 0 if o.doc["localization"] else 1

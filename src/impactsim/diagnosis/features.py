@@ -1,0 +1,319 @@
+"""Features per C&C²-Sequence state and impact cycle, with their measured scatter.
+
+Two kinds of features (both in one table keyed by (state, feature)):
+
+- per-cycle features: one value per main impact (or per weak impact for 3a/3b). Their scatter is
+  the standard deviation over cycles; the bootstrap standard error of their mean is reported too.
+- per-bundle features (trends, time to a preload level): one value per bundle. Their scatter is a
+  bootstrap standard error over impacts: the cycle table is resampled with replacement (kept in
+  time order) and the feature recomputed, i.e. how much it would move if the same tool produced
+  another set of impacts with the same cycle-to-cycle scatter.
+
+Every scatter is floored (`floor`) at 2 % of the feature's magnitude and at the time resolution
+(half a sample period) for times, so a feature that happens not to scatter (an impact interval
+locked to the drive) does not turn a negligible difference into a large normalised one.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from scipy import signal as sps
+
+from .segmentation import Segmentation
+
+HF_CUTOFF_HZ = 5000.0  # above the main-lobe content of a 0.2-0.3 ms pulse, below the 20 kHz filter
+PRELOAD_LEVEL_N = 25000.0  # the paper's target preload
+THREAD_TAIL_S = 1e-3  # thread torque keeps turning the bolt after the torque lobe (slip phase)
+N_BOOT = 200
+MIN_SAMPLES = 3  # fewer per-cycle values give no usable scatter: no z for that feature
+REL_FLOOR = 0.02
+TIME_FEATURES = {"pulse_duration", "rise_time", "decay_time", "impact_interval", "time_to_preload",
+                 "thread_rise_time", "thread_width"}
+# counts: one event more or less in the whole bundle is the resolution
+COUNT_FEATURES = {"weak_per_cycle", "impacts_to_preload"}
+
+# (state, feature): (unit, description) for the report
+DESCRIPTIONS: dict[tuple[str, str], tuple[str, str]] = {
+    ("3c", "peak_torque"): ("N·m", "peak of the main impact torque pulse"),
+    ("3c", "pulse_duration"): ("s", "width of the main lobe above 10 % of the peak"),
+    ("3c", "rise_time"): ("s", "10 % to 90 % of the peak on the rising flank"),
+    ("3c", "impulse"): ("N·m·s", "torque integral over the main lobe"),
+    ("3c", "hf_energy"): ("N²·m²·s", f"torque energy above {HF_CUTOFF_HZ / 1e3:g} kHz within the lobe"),
+    ("3c", "thread_peak"): ("N·m", "thread-torque maximum during the impact"),
+    ("3c", "thread_ratio"): ("-", "thread-torque maximum / impact torque peak"),
+    ("3c", "thread_rise_time"): ("s", "lobe start to thread torque at 50 % of its maximum"),
+    ("3c", "thread_width"): ("s", "thread-torque integral over the impact and 1 ms after / its maximum"),
+    ("3a", "weak_peak"): ("N·m", "peak of weak impacts not following a main impact closely (edge hits)"),
+    ("3b", "weak_peak"): ("N·m", "peak of weak re-impacts shortly after a main impact"),
+    ("4", "abatement_rms"): ("N·m", "RMS torque in the 2 ms after the lobe (ringing, recoil)"),
+    ("4", "undershoot"): ("N·m", "most negative torque in the 2 ms after the lobe"),
+    ("4", "decay_time"): ("s", "lobe start to 95 % of the torque energy of lobe + abatement"),
+    ("4", "hf_energy"): ("N²·m²·s", f"energy of the torque above {HF_CUTOFF_HZ / 1e3:g} kHz after the lobe"),
+    ("5", "quiet_rms"): ("N·m", "RMS torque between abatement and the next impact"),
+    ("cycle", "impact_interval"): ("s", "time between consecutive main impacts"),
+    ("cycle", "weak_per_cycle"): ("-", "weak impacts (3a, 3b) per cycle"),
+    ("cycle", "peak_trend"): ("1/s", "slope of the main peaks over time / mean peak"),
+    ("cycle", "interval_trend"): ("1/s", "slope of the impact interval over time / mean interval"),
+    ("cycle", "peak_cv"): ("-", "coefficient of variation of the main peaks"),
+    ("tightening", "preload_gain"): ("N", "preload rise per main impact"),
+    ("tightening", "gain_trend"): ("-", "slope of preload gain vs preload / mean gain x 25 kN"),
+    ("tightening", "thread_peak_trend"): ("-", "slope of thread-torque maxima vs impact number / mean x n"),
+    ("tightening", "time_to_preload"): ("s", f"first main impact to preload {PRELOAD_LEVEL_N / 1e3:g} kN"),
+    ("tightening", "impacts_to_preload"): ("-", f"main impacts until preload {PRELOAD_LEVEL_N / 1e3:g} kN"),
+}
+
+
+@dataclass
+class Features:
+    """`samples`: long table (state, feature, cycle, value) of per-cycle values; `cycles`: the wide
+    per-main-impact table the per-bundle features are computed from; `summary`: one row per
+    (state, feature) with value (mean or per-bundle value), std, se, n, scatter, kind."""
+    samples: pd.DataFrame
+    cycles: pd.DataFrame
+    summary: pd.DataFrame
+    sample_rate_hz: float
+    bundle_functions: dict[tuple[str, str], Callable] = field(default_factory=dict)
+
+    def replicate(self, rng: np.random.Generator) -> np.ndarray:
+        """Feature values (aligned to `summary.index`) recomputed on one bootstrap resample of
+        the impact cycles: the same cycles are drawn for every feature, so correlations between
+        features (a high peak has a large impulse) are kept."""
+        n = len(self.cycles)
+        keys = list(self.summary.index)
+        if n == 0:
+            return np.full(len(keys), np.nan)
+        if not hasattr(self, "_matrix"):
+            wide = self.samples.groupby(["cycle", "state", "feature"]).value.mean().unstack([1, 2])
+            wide = wide.reindex(index=self.cycles.cycle.to_numpy())
+            pos = {k: i for i, k in enumerate(keys)}
+            self._matrix = wide.to_numpy(dtype=float)
+            self._mpos = np.array([pos.get(tuple(k), -1) for k in wide.columns], dtype=int)
+            self._cols = _Cols({k: self.cycles[k].to_numpy(dtype=float) for k in self.cycles.columns})
+            self._fpos = [(pos[k], fn) for k, fn in self.bundle_functions.items() if k in pos]
+        idx = np.sort(rng.integers(0, n, n))
+        out = np.full(len(keys), np.nan)
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            means = np.nanmean(self._matrix[idx], axis=0)
+            ok = self._mpos >= 0
+            out[self._mpos[ok]] = means[ok]
+            sub = self._cols.take(idx)
+            for i, fn in self._fpos:
+                out[i] = fn(sub)
+        return out
+
+
+def _energy(t: np.ndarray, y: np.ndarray) -> float:
+    return float(np.trapezoid(y * y, t)) if t.size > 1 else 0.0
+
+
+def _slope(x: np.ndarray, y: np.ndarray) -> float:
+    ok = np.isfinite(x) & np.isfinite(y)
+    if ok.sum() < 3:
+        return np.nan
+    dx = x[ok] - x[ok].mean()
+    sxx = float(dx @ dx)
+    return float(dx @ (y[ok] - y[ok].mean()) / sxx) if sxx > 0 else np.nan
+
+
+def _cycle_table(seg: Segmentation, hf: np.ndarray) -> pd.DataFrame:
+    t, y = seg.t, seg.signals["torque_Nm"]
+    imp = seg.impacts
+    iv = seg.intervals
+    thr = seg.signals.get("thread_torque_Nm")
+    rows = []
+    by_cycle = {(int(k), s): g for (k, s), g in iv.groupby(["cycle", "state"])}
+    empty = iv.iloc[:0]
+    weak_count = imp[imp.kind == "weak"].groupby("cycle").size().to_dict()
+    for _, r in imp[imp.kind == "main"].iterrows():
+        k = int(r.cycle)
+        row: dict[str, float] = {"cycle": k, "t_peak": r.t_peak, "peak_torque": r.peak,
+                                 "pulse_duration": r.width, "rise_time": r.rise_time, "impulse": r.impulse}
+        w = seg.window(r.lobe_start, r.lobe_end)
+        row["hf_energy_3c"] = _energy(t[w], hf[w])
+        s4 = by_cycle.get((k, "4"), empty)
+        if len(s4):
+            w4 = seg.window(float(s4.t0.iloc[0]), float(s4.t1.iloc[0]))
+            seg4 = y[w4]
+            row["abatement_rms"] = float(np.sqrt(np.mean(seg4 ** 2))) if seg4.size else np.nan
+            row["undershoot"] = float(seg4.min()) if seg4.size else np.nan
+            row["hf_energy_4"] = _energy(t[w4], hf[w4])
+            wa = seg.window(r.lobe_start, float(s4.t1.iloc[0]))
+            e = np.concatenate([[0.0], np.cumsum(0.5 * (y[wa][1:] ** 2 + y[wa][:-1] ** 2) * np.diff(t[wa]))])
+            row["decay_time"] = (float(np.interp(0.95 * e[-1], e, t[wa]) - r.lobe_start)
+                                 if e[-1] > 0 else np.nan)
+        s5 = by_cycle.get((k, "5"), empty)
+        if len(s5):
+            vals = np.concatenate([y[seg.window(a, b)] for a, b in zip(s5.t0, s5.t1)])
+            row["quiet_rms"] = float(np.sqrt(np.mean(vals ** 2))) if vals.size else np.nan
+        row["weak_per_cycle"] = float(weak_count.get(k, 0))
+        if seg.rig == "bolted_joint":
+            row["preload_before"] = r.get("preload_before", np.nan)
+            row["preload_gain"] = r.get("preload_after", np.nan) - r.get("preload_before", np.nan)
+            if thr is not None:
+                tp = r.get("thread_peak", np.nan)
+                row["thread_peak"] = tp
+                row["thread_ratio"] = tp / r.peak
+                wt = seg.window(r.lobe_start - 0.5e-3, r.lobe_end + 0.5e-3)
+                above = np.flatnonzero(thr[wt] >= 0.5 * tp)
+                row["thread_rise_time"] = float(t[wt][above[0]] - r.lobe_start) if above.size else np.nan
+                ww = seg.window(r.lobe_start - 0.1e-3, r.lobe_end + THREAD_TAIL_S)
+                row["thread_width"] = float(np.trapezoid(thr[ww], t[ww]) / tp) if tp > 0 else np.nan
+        rows.append(row)
+    c = pd.DataFrame(rows)
+    if len(c):
+        c["impact_interval"] = np.append(np.diff(c.t_peak.to_numpy()), np.nan)  # cycle k: k -> k+1
+    return c
+
+
+CYCLE_FEATURES = [("3c", "peak_torque"), ("3c", "pulse_duration"), ("3c", "rise_time"), ("3c", "impulse"),
+                  ("3c", "hf_energy_3c"), ("4", "abatement_rms"), ("4", "undershoot"), ("4", "decay_time"),
+                  ("4", "hf_energy_4"), ("5", "quiet_rms"), ("cycle", "impact_interval"),
+                  ("cycle", "weak_per_cycle")]
+BOLTED_CYCLE_FEATURES = [("3c", "thread_peak"), ("3c", "thread_ratio"), ("3c", "thread_rise_time"),
+                         ("3c", "thread_width"),
+                         ("tightening", "preload_gain")]
+
+
+class _Cols(dict):
+    """Columns of the cycle table as numpy arrays: the bootstrap recomputes per-bundle features
+    hundreds of times, which pandas indexing would make the slowest part of a diagnosis."""
+
+    def __len__(self) -> int:
+        return len(next(iter(self.values()))) if dict.__len__(self) else 0
+
+    def take(self, idx: np.ndarray) -> _Cols:
+        return _Cols({k: v[idx] for k, v in self.items()})
+
+
+def _time_to_preload(c: _Cols) -> float:
+    """From the first main impact to the main impact after which the preload reaches the level."""
+    after = c["preload_before"] + c["preload_gain"]
+    hit = np.flatnonzero(np.nan_to_num(after, nan=-np.inf) >= PRELOAD_LEVEL_N)
+    return float(c["t_peak"][hit[0]] - c["t_peak"][0]) if hit.size else np.nan
+
+
+def _time_to_preload_boot(c: _Cols) -> float:
+    """Resampling-friendly version: preload built up from the first impact's start by the
+    (resampled) gains, time from the (resampled) intervals."""
+    g = np.nan_to_num(c["preload_gain"])
+    dt = c["impact_interval"]
+    dt = np.where(np.isfinite(dt), dt, np.nanmean(dt))
+    hit = np.flatnonzero(c["preload_before"][0] + np.cumsum(g) >= PRELOAD_LEVEL_N)
+    return float(np.sum(dt[:hit[0]])) if hit.size else np.nan
+
+
+def _impacts_to_preload(c: _Cols) -> float:
+    after = c["preload_before"] + c["preload_gain"]
+    hit = np.flatnonzero(np.nan_to_num(after, nan=-np.inf) >= PRELOAD_LEVEL_N)
+    return float(hit[0] + 1) if hit.size else np.nan
+
+
+def _impacts_to_preload_boot(c: _Cols) -> float:
+    f = c["preload_before"][0] + np.cumsum(np.nan_to_num(c["preload_gain"]))
+    hit = np.flatnonzero(f >= PRELOAD_LEVEL_N)
+    return float(hit[0] + 1) if hit.size else np.nan
+
+
+def _rel_slope(x: str, y: str, scale: Callable[[_Cols], float]) -> Callable[[_Cols], float]:
+    def f(c: _Cols) -> float:
+        if y not in c or not np.isfinite(c[y]).any():
+            return np.nan
+        m = np.nanmean(c[y])
+        return _slope(c[x], c[y]) / m * scale(c) if m else np.nan
+    return f
+
+
+def _peak_cv(c: _Cols) -> float:
+    p = c["peak_torque"]
+    return float(np.std(p, ddof=1) / np.mean(p))  # main peaks are always finite
+
+
+# (state, feature) -> (value function, bootstrap function)
+BUNDLE_FEATURES: dict[tuple[str, str], tuple[Callable, Callable]] = {
+    ("cycle", "peak_trend"): (_rel_slope("t_peak", "peak_torque", lambda c: 1.0),) * 2,
+    ("cycle", "interval_trend"): (_rel_slope("t_peak", "impact_interval", lambda c: 1.0),) * 2,
+    ("cycle", "peak_cv"): (_peak_cv,) * 2,
+}
+BOLTED_BUNDLE_FEATURES: dict[tuple[str, str], tuple[Callable, Callable]] = {
+    ("tightening", "gain_trend"):
+        (_rel_slope("preload_before", "preload_gain", lambda c: PRELOAD_LEVEL_N),) * 2,
+    ("tightening", "thread_peak_trend"): (_rel_slope("cycle", "thread_peak", lambda c: float(len(c))),) * 2,
+    ("tightening", "time_to_preload"): (_time_to_preload, _time_to_preload_boot),
+    ("tightening", "impacts_to_preload"): (_impacts_to_preload, _impacts_to_preload_boot),
+}
+
+
+def _public(feature: str) -> str:
+    return feature.removesuffix("_3c").removesuffix("_4")
+
+
+def _floor(feature: str, value: float, fs: float, n: int) -> float:
+    f = REL_FLOOR * abs(value) if np.isfinite(value) else 0.0
+    if feature in TIME_FEATURES:
+        f = max(f, 0.5 / fs)
+    if feature in COUNT_FEATURES:
+        f = max(f, 1.0 / max(n, 1) if feature == "weak_per_cycle" else 1.0)
+    return f
+
+
+def compute_features(seg: Segmentation, sample_rate_hz: float, *, seed: int = 0,
+                     n_boot: int = N_BOOT) -> Features:
+    """All features of one segmented signal set; see the module docstring for the scatter.
+    `n_boot=0` skips the bootstrap standard errors (se = NaN; per-bundle scatter then only the
+    floor): for simulated sides, whose scatter is never used as a normaliser."""
+    rng = np.random.default_rng(seed)
+    y = seg.signals["torque_Nm"]
+    nyq = 0.5 * sample_rate_hz
+    sos = sps.butter(4, min(HF_CUTOFF_HZ, 0.8 * nyq) / nyq, btype="high", output="sos")
+    hf = sps.sosfiltfilt(sos, y)
+    c = _cycle_table(seg, hf)
+    wanted = list(CYCLE_FEATURES)
+    bundle_feats = dict(BUNDLE_FEATURES)
+    if seg.rig == "bolted_joint":
+        wanted += [f for f in BOLTED_CYCLE_FEATURES if f[1] in c.columns]
+        need = {"gain_trend": "preload_gain", "thread_peak_trend": "thread_peak",
+                "time_to_preload": "preload_gain", "impacts_to_preload": "preload_gain"}
+        bundle_feats.update({k: v for k, v in BOLTED_BUNDLE_FEATURES.items() if need[k[1]] in c.columns})
+    samples = []
+    for state, col in wanted:
+        if col not in c.columns:
+            continue
+        for k, v in zip(c.cycle, c[col]):
+            if np.isfinite(v):
+                samples.append((state, _public(col), int(k), float(v)))
+    weak = seg.impacts[seg.impacts.kind == "weak"]
+    for state in ("3a", "3b"):
+        for k, v in zip(weak[weak.state == state].cycle, weak[weak.state == state].peak):
+            samples.append((state, "weak_peak", int(k), float(v)))
+    s = pd.DataFrame(samples, columns=["state", "feature", "cycle", "value"])
+    rows = []
+    for (state, feat), g in s.groupby(["state", "feature"], sort=False):
+        v = g.value.to_numpy()
+        boot = rng.choice(v, size=(n_boot, v.size)).mean(axis=1) if v.size > 1 and n_boot else np.array([])
+        std = float(np.std(v, ddof=1)) if v.size > 1 else np.nan
+        mean = float(v.mean())
+        rows.append({"state": state, "feature": feat, "kind": "cycle", "value": mean, "std": std,
+                     "se": float(np.std(boot, ddof=1)) if boot.size > 1 else np.nan, "n": int(v.size),
+                     "scatter": max(np.nan_to_num(std), _floor(feat, mean, sample_rate_hz, v.size))
+                     if v.size >= MIN_SAMPLES else np.nan})
+    cols = _Cols({k: c[k].to_numpy(dtype=float) for k in c.columns})
+    for (state, feat), (fn, fboot) in bundle_feats.items():
+        val = float(fn(cols)) if len(c) >= 3 else np.nan
+        if not np.isfinite(val):
+            continue
+        idx = np.sort(rng.integers(0, len(c), size=(n_boot, len(c))), axis=1)
+        with np.errstate(all="ignore"):
+            boot = np.array([fboot(cols.take(i)) for i in idx], dtype=float)
+        se = float(np.nanstd(boot, ddof=1)) if boot.size and np.isfinite(boot).sum() > 2 else np.nan
+        rows.append({"state": state, "feature": feat, "kind": "bundle", "value": val, "std": np.nan,
+                     "se": se, "n": int(len(c)),
+                     "scatter": max(np.nan_to_num(se), _floor(feat, val, sample_rate_hz, len(c)))})
+    summary = pd.DataFrame(rows).set_index(["state", "feature"])
+    return Features(samples=s, cycles=c, summary=summary, sample_rate_hz=sample_rate_hz,
+                    bundle_functions={k: v[1] for k, v in bundle_feats.items()})

@@ -1,0 +1,103 @@
+"""Report figures (matplotlib, Agg, PNG written atomically)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from .segmentation import Segmentation  # noqa: E402
+
+STATE_COLOURS = {"3a": "#f4a582", "3b": "#fddbc7", "3c": "#d6604d", "4": "#92c5de", "5": "#f7f7f7",
+                 "run-down": "#e0e0e0"}
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=80)
+    plt.close(fig)
+    tmp.replace(path)
+    return path
+
+
+def signals_figure(path: Path, measured: Mapping[str, Segmentation],
+                   simulated: Mapping[str, Mapping[str, Segmentation]], *, window_s: float = 0.06) -> Path:
+    """Per bundle: measured torque over `window_s` from the first main impact after a third of the
+    record, C&C² states shaded, simulated curves (aligned on their own first main impact there)."""
+    bundles = list(measured)
+    fig, axes = plt.subplots(len(bundles), 1, figsize=(11, 2.3 * len(bundles)), squeeze=False,
+                             layout="constrained")
+    for ax, b in zip(axes[:, 0], bundles):
+        seg = measured[b]
+        t0 = _anchor(seg)
+        for r in seg.intervals.itertuples():
+            if r.t1 > t0 and r.t0 < t0 + window_s and r.state in STATE_COLOURS and r.state != "5":
+                ax.axvspan((max(r.t0, t0) - t0) * 1e3, (min(r.t1, t0 + window_s) - t0) * 1e3,
+                           color=STATE_COLOURS[r.state], alpha=0.6, lw=0)
+        w = seg.window(t0 - 1e-3, t0 + window_s)
+        ax.plot((seg.t[w] - t0) * 1e3, seg.signals["torque_Nm"][w], "k", lw=0.8, label="measured")
+        for (label, segs), colour in zip(simulated.items(), ["tab:blue", "tab:green", "tab:purple"]):
+            if b in segs:
+                s = segs[b]
+                a = _anchor(s)
+                ws = s.window(a - 1e-3, a + window_s)
+                ax.plot((s.t[ws] - a) * 1e3, s.signals["torque_Nm"][ws], color=colour, lw=0.8, label=label)
+        ax.set_ylabel(f"{b}\ntorque [N·m]")
+        ax.set_xlim(-1, window_s * 1e3)
+    axes[0, 0].legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("time from a main impact [ms] (shaded: measured 3a/3b/3c impact, 4 abatement)")
+    return _save(fig, path)
+
+
+def _anchor(seg: Segmentation) -> float:
+    m = seg.main
+    later = m[m.lobe_start > seg.t[0] + (seg.t[-1] - seg.t[0]) / 3]
+    row = later.iloc[0] if len(later) else m.iloc[0]
+    return float(row.lobe_start) - 0.5e-3
+
+
+def z_by_state_figure(path: Path, tables: Mapping[str, pd.DataFrame], bundles: Sequence[str]) -> Path:
+    """Measured (z = 0, ±1 = measurement scatter) vs base vs base + effect: z per state and feature,
+    one panel per bundle."""
+    fig, axes = plt.subplots(1, len(bundles), figsize=(4.2 * len(bundles), 7), squeeze=False,
+                             layout="constrained")
+    for ax, b in zip(axes[0], bundles):
+        first = next(iter(tables.values()))
+        keys = first[first.bundle == b][["state", "feature"]].drop_duplicates()
+        keys = keys.sort_values(["state", "feature"])
+        labels = [f"{s} {f}" for s, f in zip(keys.state, keys.feature)]
+        y = np.arange(len(labels))
+        ax.axvspan(-1, 1, color="#dddddd", label="measured ± scatter")
+        for k, ((name, tab), mk) in enumerate(zip(tables.items(), ["o", "s", "^"])):
+            zz = tab[tab.bundle == b].set_index(["state", "feature"]).z
+            vals = [zz.get((s, f), np.nan) for s, f in zip(keys.state, keys.feature)]
+            ax.plot(np.clip(vals, -8, 8), y + 0.15 * (k - 0.5), mk, label=name, ms=5)
+        ax.set_yticks(y, labels, fontsize=7)
+        ax.set_xlim(-8.5, 8.5)
+        ax.axvline(0, color="k", lw=0.5)
+        ax.set_title(b)
+        ax.set_xlabel("z (clipped at ±8)")
+    axes[0, 0].legend(fontsize=7, loc="lower left")
+    return _save(fig, path)
+
+
+def gap_figure(path: Path, ranking: pd.DataFrame) -> Path:
+    """Holdout and diagnose gap before and after each candidate."""
+    fig, ax = plt.subplots(figsize=(9, 0.45 * len(ranking) + 1.5), layout="constrained")
+    y = np.arange(len(ranking))
+    ax.barh(y - 0.2, ranking.gap_holdout_after, 0.4, label="holdout, with effect", color="tab:green")
+    ax.barh(y + 0.2, ranking.gap_diagnose_after, 0.4, label="diagnose, with effect", color="tab:olive")
+    ax.axvline(float(ranking.gap_holdout_before.iloc[0]), color="tab:green", ls="--", label="holdout, base")
+    ax.axvline(float(ranking.gap_diagnose_before.iloc[0]), color="tab:olive", ls=":", label="diagnose, base")
+    ax.set_yticks(y, ranking.effect)
+    ax.invert_yaxis()
+    ax.set_xlabel("gap (RMS of z; 1 = within measurement scatter)")
+    ax.legend(fontsize=8)
+    return _save(fig, path)

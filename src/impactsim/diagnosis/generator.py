@@ -1,0 +1,142 @@
+"""Benchmark diagnosis cases from the project's own models: a chosen effect (or none) switched on,
+per-bundle scatter of the jaw contact (the models' scatter sources), the measurement chain
+(5th-order Bessel 20 kHz, 50 / 150 kHz sampling, sensor noise) and the standard split. The answer
+is written beside the case folder (`<case>.answer.json`), never inside it.
+
+    .venv/bin/python -m impactsim.diagnosis.generator OUT_DIR/case_name --effect stribeck_thread
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..measurement import measurement_chain
+from ..measurement.chain import DEFAULT_FILTER
+from .effects import EFFECTS
+from .simulation import SPEED_RPM, BundleRun, FmuSimulator
+
+LAYOUT = {  # bundle: (rig, speed, sample rate, duration)
+    "hb_slow": ("hopkinson_bar", "slow", 50000.0, 1.0),
+    "hb_medium": ("hopkinson_bar", "medium", 50000.0, 1.0),
+    "hb_fast": ("hopkinson_bar", "fast", 50000.0, 1.0),
+    "bj_medium": ("bolted_joint", "medium", 150000.0, 0.62),
+    "bj_fast": ("bolted_joint", "fast", 150000.0, 0.55),
+}
+SPLIT = {"calibrate": ["hb_medium"], "diagnose": ["hb_fast", "bj_medium"], "holdout": ["hb_slow", "bj_fast"]}
+# log-normal sigmas of the per-passage jaw stiffness, damping and top friction factors
+SCATTER = {"jaws.scatter_k": 0.2, "jaws.scatter_c": 0.2, "jaws.scatter_mu": 0.3}
+NOISE = 0.01  # of full scale, as the example data
+STOP_AFTER_PRELOAD_N = 25000.0
+STOP_MARGIN_S = 0.015
+DECIMALS = {"time_s": 7, "torque_Nm": 2, "preload_N": 1, "thread_torque_Nm": 2}
+
+
+def _runs(seed: int, duration_scale: float) -> dict[str, BundleRun]:
+    rng = np.random.default_rng(seed)
+    runs = {}
+    for name, (rig, speed, _, dur) in LAYOUT.items():
+        phases = {f"jaws.scatter_phase{i}": float(rng.uniform(0, 2 * np.pi)) for i in (1, 2, 3)}
+        runs[name] = BundleRun(rig, speed, dur * duration_scale, {**SCATTER, **phases})
+    return runs
+
+
+def _write_bundle(folder: Path, name: str, t: np.ndarray, sig: Mapping[str, np.ndarray], seed: int) -> int:
+    rig, speed, fs, _ = LAYOUT[name]
+    folder.mkdir(parents=True)
+    cols = {"time_s": t, **sig}
+    fmt = ",".join(f"%.{DECIMALS[c]}f" for c in cols)
+    np.savetxt(folder / "signals.csv", np.column_stack(list(cols.values())), fmt=fmt, delimiter=",",
+               header=",".join(cols), comments="")
+    from ..pulses import detect_pulses
+    n = int((detect_pulses(t, sig["torque_Nm"]).peak > 60.0).sum())
+    meta = {"format": "impact-measurement/1", "rig": rig, "speed": speed,
+            "motor_speed_rpm": int(SPEED_RPM[speed]), "sample_rate_hz": int(fs),
+            "filter": dict(DEFAULT_FILTER),
+            "columns": {c: {"unit": {"time_s": "s", "torque_Nm": "N*m", "preload_N": "N",
+                                     "thread_torque_Nm": "N*m"}[c]} for c in cols},
+            "duration_s": float(round(t[-1], 6)), "n_impacts": n,
+            "notes": f"impactsim benchmark case, seed {seed}"}
+    if rig == "bolted_joint":
+        meta["joint"] = {"thread": "M10x1.5", "strength_class": "8.8", "mu_thread": 0.0923,
+                         "viscous_thread_Nm_per_rad_s": 0.6}
+    (folder / "meta.yaml").write_text(yaml.safe_dump(meta, sort_keys=False))
+    return n
+
+
+def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, float] | None = None,
+                  seed: int = 0, duration_scale: float = 1.0, simulator: FmuSimulator | None = None,
+                  bundles: list[str] | None = None) -> Path:
+    """Write the case folder `out` (atomically: built beside it, then renamed) and
+    `<out>.answer.json` beside it. `effect=None` is the control. `bundles`: a subset of the
+    standard five (quick tests); the split keeps each bundle's standard role."""
+    out = Path(out)
+    if effect is not None and effect not in EFFECTS:
+        raise ValueError(f"unknown effect {effect!r}; expected one of {sorted(EFFECTS)} or None")
+    params: dict[str, float] = {}
+    if effect is not None:
+        # magnitudes drawn around the models' defaults (0.6-1.4x, inside the fit bounds), so a
+        # diagnosis that starts its fit at the defaults still has to find them
+        e = EFFECTS[effect]
+        rng = np.random.default_rng(seed + 7)
+        drawn = {k: float(np.clip(d * rng.uniform(0.6, 1.4), lo, hi))
+                 for k, (d, lo, hi) in e.parameters.items()}
+        params = {e.flag: 1.0, **drawn, **(parameters or {})}
+    runs = _runs(seed, duration_scale)
+    if bundles is not None:
+        runs = {b: r for b, r in runs.items() if b in bundles}
+    sim = simulator or FmuSimulator(runs)
+    sims = {b: v for b, v in sim(params).items() if b in runs}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}."))
+    counts = {}
+    try:
+        for i, (name, (t, sig)) in enumerate(sims.items()):
+            rig, _, fs, _ = LAYOUT[name]
+            ts, ms = measurement_chain(t, sig, fs, noise=NOISE, seed=seed * 100 + i)
+            if rig == "bolted_joint":
+                hit = np.flatnonzero(ms["preload_N"] >= STOP_AFTER_PRELOAD_N)
+                if hit.size:  # the rig stops the tool after the target preload, as in the examples
+                    keep = ts <= ts[hit[0]] + STOP_MARGIN_S
+                    ts, ms = ts[keep], {k: v[keep] for k, v in ms.items()}
+            counts[name] = _write_bundle(tmp / name, name, ts, ms, seed)
+        (tmp / "case.yaml").write_text("format: impact-diagnosis-case/2\n" + "".join(
+            f"{k}: [{', '.join(b for b in v if b in runs)}]\n" for k, v in SPLIT.items()))
+        if out.exists():
+            shutil.rmtree(out)
+        tmp.replace(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    answer = {"case": out.name, "effect": effect or "none", "parameters": params, "seed": seed,
+              "scatter": SCATTER, "noise": NOISE, "duration_scale": duration_scale,
+              "scatter_phases": {n: dict(r.fixed) for n, r in runs.items()}, "n_impacts": counts}
+    ans = out.with_name(out.name + ".answer.json")
+    ans_tmp = ans.with_name(ans.name + ".tmp")
+    ans_tmp.write_text(json.dumps(answer, indent=2))
+    ans_tmp.replace(ans)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("out", type=Path, help="case folder to create")
+    p.add_argument("--effect", default="none", help=f"none or one of {sorted(EFFECTS)}")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--duration-scale", type=float, default=1.0, help="shorter bundles for quick tests")
+    a = p.parse_args(argv)
+    path = generate_case(a.out, None if a.effect == "none" else a.effect, seed=a.seed,
+                         duration_scale=a.duration_scale)
+    print(f"wrote {path} (answer: {path.name}.answer.json beside it)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,95 @@
+"""Where the gap lies: every (bundle, state, feature) discrepancy between simulation and
+measurement, normalised by the measured scatter of that feature, sorted by severity.
+
+    z = (simulated - measured) / measured scatter
+
+with the scatter of `features.py` (cycle-to-cycle standard deviation for per-cycle features,
+bootstrap standard error for per-bundle features, both floored). |z| = 1 means "as far off as the
+measurement scatters". The gap of a bundle set is the root mean square of z over all its rows
+(`gap`), so 1.0 again means "within measurement scatter on average".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from .features import DESCRIPTIONS, Features  # noqa: E402
+
+STATE_ORDER = ["1", "2", "3a", "3b", "3c", "4", "5", "6a", "6b", "cycle", "tightening"]
+COLUMNS = ["bundle", "state", "feature", "measured", "simulated", "scatter", "z", "note"]
+
+
+def localise(measured: Mapping[str, Features], simulated: Mapping[str, Features]) -> pd.DataFrame:
+    """Localisation table over the bundles present on both sides, sorted by |z| (largest first).
+    Features present on one side only (a state that occurs only in the measurement, a column the
+    simulation lacks) get z = NaN and a note, and sort last."""
+    rows = []
+    for b, fm in measured.items():
+        if b not in simulated:
+            continue
+        ms, ss = fm.summary, simulated[b].summary
+        for key in ms.index.union(ss.index, sort=False):
+            state, feat = key
+            if key in ms.index and key in ss.index:
+                m, s, sc = ms.at[key, "value"], ss.at[key, "value"], ms.at[key, "scatter"]
+                ok = bool(np.isfinite(sc) and sc > 0)
+                rows.append((b, state, feat, m, s, sc, (s - m) / sc if ok else np.nan,
+                             "" if ok else f"only {int(ms.at[key, 'n'])} measured value(s): no scatter"))
+            elif key in ms.index:
+                rows.append((b, state, feat, ms.at[key, "value"], np.nan, ms.at[key, "scatter"], np.nan,
+                             "only in the measurement"))
+            else:
+                rows.append((b, state, feat, np.nan, ss.at[key, "value"], np.nan, np.nan,
+                             "only in the simulation"))
+    df = pd.DataFrame(rows, columns=COLUMNS)
+    order = np.argsort(-np.nan_to_num(np.abs(df.z.to_numpy(dtype=float)), nan=-1.0), kind="stable")
+    return df.iloc[order].reset_index(drop=True)
+
+
+def gap(table: pd.DataFrame, bundles: Iterable[str] | None = None) -> float:
+    """RMS of the finite z over the given bundles (all if None); NaN if there is none."""
+    t = table if bundles is None else table[table.bundle.isin(list(bundles))]
+    z = t.z.to_numpy(dtype=float)
+    z = z[np.isfinite(z)]
+    return float(np.sqrt(np.mean(z * z))) if z.size else float("nan")
+
+
+def heatmap(table: pd.DataFrame, path: Path, *, title: str = "", bundles: list[str] | None = None) -> Path:
+    """One panel per bundle: rows = C&C² states (and cycle / tightening), columns = features,
+    colour = z (diverging, clipped at ±5), the number = z. Saved as PNG (atomically)."""
+    bundles = [b for b in (bundles or list(dict.fromkeys(table.bundle))) if b in set(table.bundle)]
+    order = list(dict.fromkeys(f for _, f in DESCRIPTIONS))  # pulse -> abatement -> cycle -> tightening
+    feats = sorted(set(table.feature), key=lambda f: (order.index(f) if f in order else len(order), f))
+    states = [s for s in STATE_ORDER if s in set(table.state)]
+    fig, axes = plt.subplots(len(bundles), 1, figsize=(max(8, 0.55 * len(feats) + 2),
+                                                       1.0 + 0.45 * len(states) * len(bundles) + 0.8),
+                             squeeze=False, layout="constrained")
+    for ax, b in zip(axes[:, 0], bundles):
+        z = np.full((len(states), len(feats)), np.nan)
+        for r in table[table.bundle == b].itertuples():
+            z[states.index(r.state), feats.index(r.feature)] = r.z
+        im = ax.imshow(np.clip(z, -5, 5), cmap="RdBu_r", vmin=-5, vmax=5, aspect="auto")
+        for i, j in zip(*np.nonzero(np.isfinite(z))):
+            ax.text(j, i, f"{z[i, j]:.1f}", ha="center", va="center", fontsize=7,
+                    color="white" if abs(z[i, j]) > 3 else "black")
+        ax.set_yticks(range(len(states)), states)
+        ax.set_xticks(range(len(feats)), feats if ax is axes[-1, 0] else [""] * len(feats), rotation=60,
+                      ha="right", fontsize=8)
+        ax.set_ylabel(b)
+    fig.colorbar(im, ax=axes[:, 0].tolist(), label="z = (sim - meas) / measured scatter", shrink=0.8)
+    if title:
+        fig.suptitle(title)
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=80)
+    plt.close(fig)
+    tmp.replace(path)
+    return path

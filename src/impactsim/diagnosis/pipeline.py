@@ -1,0 +1,37 @@
+"""Glue: measured bundle or simulated signals -> segmentation -> features, identical rules for
+both sides (simulated signals pass the bundle's measurement chain first)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..measurement import Bundle, measurement_chain
+from ..measurement.bundle import BundleMeta
+from .features import Features, compute_features
+from .segmentation import Segmentation, segment
+
+SIGNALS = ("torque_Nm", "preload_N", "thread_torque_Nm")
+
+
+def bundle_features(bundle: Bundle, *, seed: int = 0) -> tuple[Segmentation, Features]:
+    d = bundle.data
+    sig = {c: d[c].to_numpy() for c in SIGNALS if c in d.columns}
+    seg = segment(d.time_s.to_numpy(), sig, bundle.meta.rig)
+    return seg, compute_features(seg, bundle.meta.sample_rate_hz, seed=seed)
+
+
+def simulated_features(t: np.ndarray, signals: Mapping[str, np.ndarray], meta: BundleMeta, *,
+                       noise: float | Mapping[str, float] = 0.0, seed: int = 0,
+                       noise_abs: Mapping[str, float] | None = None) -> tuple[Segmentation, Features]:
+    """Simulated signals named like the bundle columns (torque_Nm, preload_N, thread_torque_Nm),
+    passed through the measurement chain of the bundle `meta` (its rate and filter), then cut and
+    measured with the same rules as the measured bundle."""
+    sig = {k: np.asarray(v, dtype=float) for k, v in signals.items() if k in SIGNALS}
+    ts, out = measurement_chain(t, sig, meta.sample_rate_hz,
+                                filter=meta.filter.model_dump() if meta.filter else None,
+                                noise=noise, seed=seed, noise_abs=noise_abs)
+    seg = segment(ts, out, meta.rig)
+    # the simulated side's own standard errors are never a normaliser: skip their bootstrap
+    return seg, compute_features(seg, meta.sample_rate_hz, seed=seed, n_boot=0)

@@ -1,0 +1,221 @@
+"""The diagnosis report: `diagnosis.json` (`impact-diagnosis/1`, ../shared/specs/diagnosis.md),
+checked field by field before it is written (atomically), and a self-contained `report.html`."""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .effects import EFFECTS
+
+FORMAT = "impact-diagnosis/1"
+STATES = {"1", "2", "3a", "3b", "3c", "4", "5", "6a", "6b", "cycle", "tightening"}
+SETS = ("calibrate", "diagnose", "holdout")
+GAP_DEFINITION = (
+    "gap of a bundle set = root mean square over all its (bundle, state, feature) rows of "
+    "z = (simulated - measured) / measured scatter; the scatter is the cycle-to-cycle standard "
+    "deviation for per-impact features and the bootstrap standard error over impacts for "
+    "per-bundle features (trends, time to 25 kN), floored at 2 % of the value and at half a "
+    "sample period for times. 1.0 means: on average within measurement scatter.")
+
+
+class ReportError(ValueError):
+    """A diagnosis document that does not follow the spec; the message lists every problem."""
+
+
+def _num(x: Any) -> float | None:
+    """JSON has no NaN: a missing number is null."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mapping[str, float],
+                   gaps: Mapping[str, float], localization: pd.DataFrame, ranking: pd.DataFrame | None,
+                   verdict: str, rule: str, missing: Sequence[str] = ()) -> dict[str, Any]:
+    """The `impact-diagnosis/1` document. Besides the spec's fields it carries
+    `significance_rule`, `gap_definition`, `status` ("complete"/"partial") and `missing`
+    (what could not be done), so a partial report says what is missing."""
+    loc = localization[localization.z.notna()] if len(localization) else localization
+    doc: dict[str, Any] = {
+        "format": FORMAT,
+        "case": case,
+        "baseline": {
+            "calibrated_on": list(calibrated_on),
+            "parameters": {k: _num(v) for k, v in parameters.items()},
+            "gap": {s: _num(gaps.get(s)) for s in SETS},
+        },
+        "localization": [{"bundle": r.bundle, "state": r.state, "feature": r.feature, "z": _num(r.z)}
+                         for r in loc.itertuples()],
+        "ranking": [],
+        "verdict": verdict,
+        "significance_rule": rule,
+        "gap_definition": GAP_DEFINITION,
+        "status": "partial" if missing else "complete",
+        "missing": list(missing),
+    }
+    if ranking is not None:
+        for r in ranking.itertuples():
+            doc["ranking"].append({
+                "effect": r.effect, "key_element": r.key_element,
+                "parameters": {k: _num(v) for k, v in dict(r.parameters).items()},
+                "gap_diagnose_before": _num(r.gap_diagnose_before),
+                "gap_diagnose_after": _num(r.gap_diagnose_after),
+                "gap_holdout_before": _num(r.gap_holdout_before),
+                "gap_holdout_after": _num(r.gap_holdout_after),
+                "reduction": _num(r.reduction)})
+    return doc
+
+
+def validate(doc: Mapping[str, Any]) -> None:
+    """Check every field the spec lists; raises ReportError naming all problems."""
+    bad: list[str] = []
+
+    def need(obj: Any, key: str, typ: type | tuple[type, ...], where: str, nullable: bool = False) -> Any:
+        if not isinstance(obj, Mapping) or key not in obj:
+            bad.append(f"{where}.{key}: missing")
+            return None
+        v = obj[key]
+        if v is None and nullable:
+            return None
+        if not isinstance(v, typ) or isinstance(v, bool) and typ is not bool:
+            bad.append(f"{where}.{key}: expected {typ}, got {type(v).__name__}")
+            return None
+        return v
+
+    num = (int, float)
+    if doc.get("format") != FORMAT:
+        bad.append(f"format: expected {FORMAT!r}, got {doc.get('format')!r}")
+    need(doc, "case", str, "")
+    base = need(doc, "baseline", dict, "")
+    if base is not None:
+        need(base, "calibrated_on", list, "baseline")
+        params = need(base, "parameters", dict, "baseline")
+        for k, v in (params or {}).items():
+            if v is not None and not isinstance(v, num):
+                bad.append(f"baseline.parameters.{k}: expected a number")
+        g = need(base, "gap", dict, "baseline")
+        for s in SETS:
+            if g is not None:
+                v = need(g, s, num, "baseline.gap", nullable=True)
+                if v is not None and v < 0:
+                    bad.append(f"baseline.gap.{s}: negative")
+    loc = need(doc, "localization", list, "") or []
+    last = math.inf
+    for i, e in enumerate(loc):
+        w = f"localization[{i}]"
+        need(e, "bundle", str, w)
+        need(e, "feature", str, w)
+        st = need(e, "state", str, w)
+        if st is not None and st not in STATES:
+            bad.append(f"{w}.state: {st!r} is not a C&C² state name or cycle/tightening")
+        z = need(e, "z", num, w)
+        if z is not None:
+            if abs(z) > last + 1e-12:
+                bad.append(f"{w}: not sorted by severity (|z| {abs(z):.3g} after {last:.3g})")
+            last = abs(z)
+    rank = need(doc, "ranking", list, "") or []
+    names = []
+    for i, e in enumerate(rank):
+        w = f"ranking[{i}]"
+        name = need(e, "effect", str, w)
+        names.append(name)
+        if name is not None and name not in EFFECTS:
+            bad.append(f"{w}.effect: {name!r} is not in the effect vocabulary")
+        ke = need(e, "key_element", str, w)
+        if name in EFFECTS and ke != EFFECTS[name].key_element:
+            bad.append(f"{w}.key_element: {ke!r}, expected {EFFECTS[name].key_element!r}")
+        need(e, "parameters", dict, w)
+        vals = {k: need(e, k, num, w, nullable=True) for k in
+                ("gap_diagnose_before", "gap_diagnose_after", "gap_holdout_before", "gap_holdout_after",
+                 "reduction")}
+        hb, ha, red = vals["gap_holdout_before"], vals["gap_holdout_after"], vals["reduction"]
+        if None not in (hb, ha, red) and hb > 0 and abs(red - (1 - ha / hb)) > 1e-9:
+            bad.append(f"{w}.reduction: {red} != 1 - gap_holdout_after / gap_holdout_before")
+    verdict = need(doc, "verdict", str, "")
+    if verdict is not None and verdict != "none":
+        if verdict not in EFFECTS:
+            bad.append(f"verdict: {verdict!r} is neither an effect name nor 'none'")
+        elif not names or names[0] != verdict:
+            bad.append(f"verdict: {verdict!r} is not the best (first) candidate of the ranking")
+    if bad:
+        raise ReportError("diagnosis.json does not follow impact-diagnosis/1:\n  " + "\n  ".join(bad))
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600; a report is meant to be read
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json(doc: Mapping[str, Any], path: Path) -> Path:
+    validate(doc)
+    _atomic_write(Path(path), (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode())
+    return Path(path)
+
+
+def _img(png: Path) -> str:
+    data = base64.b64encode(Path(png).read_bytes()).decode()
+    return f'<img alt="{html.escape(Path(png).stem)}" src="data:image/png;base64,{data}">'
+
+
+def _table(df: pd.DataFrame, floatfmt: str = "{:.3g}") -> str:
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
+    body = []
+    for row in df.itertuples(index=False):
+        cells = []
+        for v in row:
+            if isinstance(v, float):
+                cells.append("<td class=n>" + ("–" if not math.isfinite(v) else floatfmt.format(v)) + "</td>")
+            else:
+                cells.append(f"<td>{html.escape(str(v))}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+
+
+CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222;line-height:1.4}
+table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.9em}td,th{border:1px solid #ccc;
+padding:3px 7px}th{background:#eee}td.n{text-align:right;font-family:monospace}img{max-width:100%}
+.verdict{font-size:1.4em;padding:0.6em;background:#f3f6fb;border-left:6px solid #3a6ea5}
+.warn{background:#fff4e5;border-left:6px solid #e69500;padding:0.5em}"""
+
+
+def write_html(path: Path, doc: Mapping[str, Any], *, sections: Sequence[tuple[str, str]],
+               figures: Sequence[tuple[str, Path, str]]) -> Path:
+    """Self-contained HTML: `sections` = (title, HTML body) in order, then `figures` =
+    (title, PNG path, caption), every image inlined as base64."""
+    v = doc["verdict"]
+    what = ("no candidate effect explains a significant part of the gap" if v == "none" else
+            f"the unmodelled effect that best explains the gap is <b>{html.escape(v)}</b> "
+            f"(key element {html.escape(EFFECTS[v].key_element)})")
+    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Diagnosis {html.escape(doc['case'])}"
+             f"</title><style>{CSS}</style></head><body>",
+             f"<h1>Sim-to-real gap diagnosis: case {html.escape(doc['case'])}</h1>",
+             f"<p class=verdict>Verdict: <b>{html.escape(v)}</b> — {what}.</p>"]
+    if doc.get("missing"):
+        items = "".join(f"<li>{html.escape(m)}</li>" for m in doc["missing"])
+        parts.append(f"<div class=warn><b>Partial report.</b> Not done:<ul>{items}</ul></div>")
+    for title, body in sections:
+        parts.append(f"<h2>{html.escape(title)}</h2>{body}")
+    for title, png, caption in figures:
+        parts.append(f"<h2>{html.escape(title)}</h2>{_img(png)}<p>{html.escape(caption)}</p>")
+    parts.append("</body></html>")
+    _atomic_write(Path(path), "\n".join(parts).encode())
+    return Path(path)

@@ -1,0 +1,272 @@
+"""`impactsim diagnose CASE_DIR --out OUT_DIR`: read the case, locate the gap, rank the candidate
+effects, write diagnosis.json + report.html. Every step that cannot be done (unreadable bundle,
+missing columns, failing simulation, no fitting) is listed in the report instead of aborting it.
+"""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from ..measurement import MeasurementError, read_case
+from ..measurement.case import Case
+from . import figures, report
+from .effects import EFFECTS, RULE, SIGNATURES, fit_effect, rank_candidates
+from .features import DESCRIPTIONS, Features
+from .localisation import gap, heatmap, localise
+from .pipeline import SIGNALS, bundle_features, simulated_features
+from .segmentation import Segmentation
+from .simulation import BundleRun, FmuSimulator, SimulationError
+
+SimulatorFactory = Callable[[Case], Callable]
+# (case, simulate) -> fitted base parameters; the calibration issue's machinery plugs in here and
+# must only use the case's calibrate bundles
+Calibrator = Callable[[Case, Callable], Mapping[str, float]]
+
+
+def noise_levels(case: Case) -> dict[str, dict[str, float]]:
+    """Sensor noise standard deviation of each measured signal [its unit], from first differences
+    (robust: 1.4826 MAD / sqrt 2; the examples' noise is white after the filter, lag-1
+    autocorrelation < 0.05), so simulated signals get the same noise floor."""
+    out = {}
+    for name, b in case.bundles.items():
+        lv = {}
+        for c in SIGNALS:
+            if c in b.data.columns:
+                y = b.data[c].to_numpy()
+                d = np.diff(y)
+                sigma = 1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2)
+                lv[c] = float(sigma)
+        out[name] = lv
+    return out
+
+
+def default_simulator(case: Case) -> FmuSimulator:
+    runs = {n: BundleRun(b.meta.rig, b.meta.speed, float(b.data.time_s.iloc[-1]))
+            for n, b in case.bundles.items()}
+    return FmuSimulator(runs)
+
+
+@dataclass
+class Outcome:
+    doc: dict
+    json_path: Path
+    html_path: Path
+    missing: list[str] = field(default_factory=list)
+
+
+def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFactory | None = default_simulator,
+             calibrator: Calibrator | None = None,
+             reference: Path | None = None, fit: bool = True, max_evaluations: int = 6,
+             effects: list[str] | None = None, n_boot: int = 200, progress: bool = True,
+             workers: int = 2) -> Outcome:
+    """Run the diagnosis of `case_dir` into `out_dir`. `reference`: instead of simulating, compare
+    against the measured bundles of another case with the same bundle names (a sanity check of the
+    localisation; no ranking then)."""
+    case_dir, out_dir = Path(case_dir), Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    missing: list[str] = []
+    try:
+        case = read_case(case_dir, errors="collect")
+    except MeasurementError as e:
+        return _finish(out_dir, case_dir.resolve().name, None, {}, {}, pd.DataFrame(columns=["bundle", "z"]),
+                       None, "none", [f"case not readable: {e}"], {})
+    for name, err in case.errors.items():
+        missing.append(f"bundle {name} not usable: {err}")
+    measured: dict[str, Features] = {}
+    msegs: dict[str, Segmentation] = {}
+    for name, b in tqdm(case.bundles.items(), desc="measured features", disable=not progress):
+        try:
+            msegs[name], measured[name] = bundle_features(b)
+            missing += [f"bundle {name}: {n}" for n in msegs[name].notes]
+        except ValueError as e:
+            missing.append(f"bundle {name}: features not computable: {e}")
+    metas = {n: b.meta for n, b in case.bundles.items()}
+    noise = noise_levels(case)
+
+    base: dict[str, Features] = {}
+    bsegs: dict[str, Segmentation] = {}
+    simulate = None
+    base_label = "base"
+    base_params: dict[str, float] = {}
+    if reference is not None:
+        ref = read_case(reference, errors="collect")
+        for name, b in ref.bundles.items():
+            if name in measured:
+                bsegs[name], base[name] = bundle_features(b)
+        base_label = f"reference {ref.name}"
+        missing.append(f"compared against the measured case {ref.name} instead of a simulation: "
+                       "no calibration, no candidate ranking")
+        fit = False
+    elif simulator_factory is None:
+        missing.append("no simulator: localisation and ranking need simulated bundles")
+    else:
+        simulate = simulator_factory(case)
+        if calibrator is None:
+            missing.append("base model not re-calibrated on the calibrate bundles (the calibration issue's "
+                           "machinery is not wired into the diagnosis yet): FMU default parameters are "
+                           "the base")
+        else:
+            try:
+                base_params = dict(calibrator(case, simulate))
+            except Exception as e:  # noqa: BLE001 - any calibration failure ends in a partial report
+                missing.append(f"base calibration failed ({type(e).__name__}: {e}): FMU defaults used")
+        try:
+            sims = simulate(base_params)
+            for name, (t, sig) in tqdm(sims.items(), desc="base features", disable=not progress):
+                if name in measured:
+                    bsegs[name], base[name] = simulated_features(t, sig, metas[name], noise_abs=noise[name])
+        except (SimulationError, ValueError) as e:
+            missing.append(f"base simulation failed: {e}")
+            simulate = None
+    loc = localise(measured, base)
+    gaps = {r: gap(loc, case.names(r)) for r in report.SETS}
+
+    ranking = None
+    verdict = "none"
+    cand_tables: dict[str, pd.DataFrame] = {}
+    csegs: dict[str, dict[str, Segmentation]] = {}
+    if fit and simulate is not None:
+        fit_b = [b for b in case.names("calibrate", "diagnose") if b in measured]
+        hold = [b for b in case.holdout if b in measured]
+        cands, params = {}, {}
+        names = effects or list(EFFECTS)
+        rigs = {metas[b].rig for b in fit_b}
+        for name in [n for n in names if not rigs & set(EFFECTS[n].rigs)]:
+            missing.append(f"{name}: acts on no fitting bundle's rig, not tried")
+        names = [n for n in names if rigs & set(EFFECTS[n].rigs)]
+
+        def try_one(name: str) -> tuple[str, object]:
+            eff = EFFECTS[name]
+            try:
+                res = fit_effect(eff, lambda p: simulate(p, fit_b), measured, metas, fit_b, base_params,
+                                 max_evaluations=max_evaluations, noise_abs=noise)
+                sims = simulate({**base_params, eff.flag: 1.0, **res.parameters}, hold)
+                feats, segs = dict(res.features), {}
+                for b, (t, sig) in sims.items():
+                    segs[b], feats[b] = simulated_features(t, sig, metas[b], noise_abs=noise[b])
+                return name, (feats, res.parameters, segs)
+            except (SimulationError, ValueError) as e:
+                return name, f"{name}: fit failed: {e}"
+
+        for name, out in _parallel(try_one, names, workers, progress):
+            if isinstance(out, str):
+                missing.append(out)
+            else:
+                cands[name], params[name], csegs[name] = out
+        if cands:
+            rk = rank_candidates(measured, base, cands, diagnose=case.diagnose, holdout=hold,
+                                 parameters=params, n_boot=n_boot)
+            ranking, verdict = rk.table, rk.verdict
+            cand_tables = {n: localise(measured, f) for n, f in cands.items()}
+    elif simulate is not None:
+        missing.append("candidate effects not fitted (--no-fit)")
+    return _finish(out_dir, case.name, case, measured, msegs, loc, ranking, verdict, missing,
+                   {base_label: bsegs, **({verdict: csegs[verdict]} if verdict in csegs else {})},
+                   gaps=gaps, cand_tables=cand_tables, base_params=base_params)
+
+
+def _parallel(fn: Callable, items: list[str], workers: int, progress: bool) -> list:
+    """fn over items on Dask's threaded scheduler (the FMU runs are C code called through ctypes,
+    which releases the GIL, so candidate fits overlap), with a tqdm bar per finished item."""
+    import dask
+    from dask.callbacks import Callback
+
+    bar = tqdm(total=len(items), desc="candidate effects", disable=not progress)
+
+    class _Bar(Callback):
+        def _posttask(self, key, result, dsk, state, id):  # noqa: A002, ANN001 - dask's signature
+            if str(key[0] if isinstance(key, tuple) else key).startswith("try_one"):
+                bar.update(1)
+
+    tasks = [dask.delayed(fn)(it, dask_key_name=f"try_one-{i}") for i, it in enumerate(items)]
+    with _Bar():
+        out = dask.compute(*tasks, scheduler="threads", num_workers=max(1, workers))
+    bar.close()
+    return list(out)
+
+
+def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, Features],
+            msegs: Mapping[str, Segmentation], loc: pd.DataFrame, ranking: pd.DataFrame | None,
+            verdict: str, missing: list[str], simsegs: Mapping[str, Mapping[str, Segmentation]],
+            *, gaps: Mapping[str, float] | None = None,
+            cand_tables: Mapping[str, pd.DataFrame] | None = None,
+            base_params: Mapping[str, float] | None = None) -> Outcome:
+    doc = report.build_document(name, calibrated_on=case.calibrate if case and base_params else [],
+                                parameters=dict(base_params or {}),
+                                gaps=gaps or {}, localization=loc, ranking=ranking, verdict=verdict,
+                                rule=RULE.format(alpha=0.05, min_reduction=0.2), missing=missing)
+    jpath = report.write_json(doc, out_dir / "diagnosis.json")
+    figs, sections = [], []
+    if case is not None:
+        rows = [(n, case.role(n), b.meta.rig, b.meta.speed, f"{b.meta.sample_rate_hz:g}",
+                 len(msegs[n].main) if n in msegs else "–") for n, b in case.bundles.items()]
+        sections.append(("The case", report._table(pd.DataFrame(
+            rows, columns=["bundle", "role", "rig", "speed", "sample rate [Hz]", "main impacts"]))
+            + "<p>calibrate: base parameters may be fitted here; diagnose: where the gap is located and "
+              "candidate parameters are fitted; holdout: never fitted, the gap reduction is judged "
+              "here.</p>"))
+    sections.append(("How to read this", f"<p>{html.escape(report.GAP_DEFINITION)}</p><p>States: "
+                     "3c main impact, 3b weak re-impact shortly after a main impact, 3a other weak (edge) "
+                     "impact, 4 abatement in the 2 ms after the pulse (ringing, recoil), 5 the quiet rest of "
+                     "the cycle (re-acceleration, jump-over, spring relaxation are not separable in the "
+                     "measured torque), cycle = whole-cycle features, tightening = preload-curve "
+                     f"features.</p><p>Significance: {html.escape(doc['significance_rule'])}.</p>"))
+    if gaps:
+        sections.append(("Gap of the base model", report._table(pd.DataFrame(
+            [(k, v) for k, v in gaps.items()], columns=["bundle set", "gap"]))))
+    if len(loc):
+        show = loc.head(30).copy()
+        show["description"] = [DESCRIPTIONS.get((s, f), ("", ""))[1]
+                               for s, f in zip(show.state, show.feature)]
+        sections.append(("Where: largest discrepancies", report._table(show)))
+        figs.append(("Localisation heat map", heatmap(loc, out_dir / "heatmap.png", bundles=list(measured)),
+                     "z per C&C² state (rows) and feature (columns), one panel per bundle; red: simulation "
+                     "above the measurement, blue: below."))
+    if ranking is not None and len(ranking):
+        cols = ["effect", "key_element", "gap_diagnose_before", "gap_diagnose_after", "gap_holdout_before",
+                "gap_holdout_after", "reduction", "reduction_lower", "significant", "within_margin"]
+        sig = pd.DataFrame([(n, EFFECTS[n].key_element, SIGNATURES[n]) for n in ranking.effect],
+                           columns=["effect", "key element", "where it should show"])
+        sections.append(("Which: candidate effects", report._table(ranking[cols])
+                         + "<p>What each candidate is expected to change:</p>" + report._table(sig)
+                         + "<p>Parameters fitted on calibrate + diagnose bundles only:</p>"
+                         + report._table(pd.DataFrame(
+                             [(r.effect, r.parameters) for r in ranking.itertuples()],
+                             columns=["effect", "fitted parameters"]))))
+        figs.append(("How far: gap before and after", figures.gap_figure(out_dir / "gaps.png", ranking),
+                     "RMS of z per bundle set; dashed/dotted lines: the base model."))
+        best = str(ranking.effect.iloc[0])
+        if cand_tables and best in cand_tables:
+            per = loc[["bundle", "state", "feature", "z"]].merge(
+                cand_tables[best][["bundle", "state", "feature", "z"]], on=["bundle", "state", "feature"],
+                suffixes=("_base", f"_with_{best}"))
+            per["role"] = [case.role(b) if case else "" for b in per.bundle]
+            per = per[["bundle", "role", "state", "feature", "z_base", f"z_with_{best}"]]
+            sections.append((f"How far: per feature, base vs base + {best}",
+                             report._table(per.head(30)) + "<p>The 30 largest base discrepancies; the full "
+                             "table is gap_per_feature.csv beside this report.</p>"))
+            tmp = out_dir / ".gap_per_feature.csv.tmp"
+            per.to_csv(tmp, index=False)
+            tmp.replace(out_dir / "gap_per_feature.csv")
+        tabs = {"base": loc, **({f"base + {verdict}": cand_tables[verdict]}
+                                if cand_tables and verdict in cand_tables else {})}
+        figs.append(("Measured vs base vs base + effect, per state",
+                     figures.z_by_state_figure(out_dir / "z_states.png", tabs, list(measured)),
+                     "Grey band: within measured scatter."))
+    if msegs:
+        figs.append(("Signals", figures.signals_figure(out_dir / "signals.png", msegs,
+                                                       {k: v for k, v in simsegs.items() if v}),
+                     "Measured torque with the segmentation (shaded) and the simulations."))
+    if len(loc):
+        tmp = out_dir / ".localisation.csv.tmp"
+        loc.to_csv(tmp, index=False)
+        tmp.replace(out_dir / "localisation.csv")
+    hpath = report.write_html(out_dir / "report.html", doc, sections=sections, figures=figs)
+    return Outcome(doc, jpath, hpath, missing)

@@ -1,0 +1,95 @@
+"""Simulated counterparts of measurement bundles: the project's combined FMUs (tool + rig) run
+through fmpy Co-Simulation, one run per bundle, returned as signals named like bundle columns.
+
+This is the `simulate(params)` that `effects.fit_effect` and the diagnosis use; the calibration
+issue's engine can replace it (anything with the same call signature)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[3]
+SPEED_RPM = {"slow": 10000.0, "medium": 12000.0, "fast": 16000.0}
+RIG_FMU = {"hopkinson_bar": "HammerOnBar.fmu", "bolted_joint": "HammerOnBoltedJoint.fmu"}
+# bundle column -> FMU output. Bolted joint: the spec's torque is "at the socket / bolt head";
+# socket_tau is the torque the socket puts on the bolt head (measured_torque there is the head's
+# friction-side torque, a different quantity).
+RIG_OUTPUTS = {"hopkinson_bar": {"torque_Nm": "measured_torque"},
+               "bolted_joint": {"torque_Nm": "socket_tau", "preload_N": "preload",
+                                "thread_torque_Nm": "thread_torque"}}
+
+
+class SimulationError(RuntimeError):
+    """A simulation that failed; names FMU, bundle and parameters."""
+
+
+@lru_cache(maxsize=8)
+def _fmu(path: str) -> tuple[str, object, frozenset[str]]:
+    import fmpy
+
+    md = fmpy.read_model_description(path)
+    names = frozenset(v.name for v in md.modelVariables if v.causality == "parameter")
+    return fmpy.extract(path), md, names
+
+
+@dataclass(frozen=True)
+class BundleRun:
+    rig: str
+    speed: str
+    duration_s: float
+    fixed: Mapping[str, float] = field(default_factory=dict)  # e.g. per-bundle scatter phases
+
+
+@dataclass
+class FmuSimulator:
+    runs: dict[str, BundleRun]
+    fmu_dir: Path = REPO / "fmus"
+    output_interval: float = 4e-6
+    rtol: float = 1e-8
+    workers: int = 2
+
+    def run_one(self, bundle: str, params: Mapping[str, float]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        import fmpy
+
+        run = self.runs[bundle]
+        path = self.fmu_dir / RIG_FMU[run.rig]
+        if not path.is_file():
+            raise SimulationError(f"{path}: FMU missing (run `make fmus`)")
+        unpacked, md, names = _fmu(str(path))
+        start = {"motor.n0_rpm": SPEED_RPM[run.speed], "solver.rtol": self.rtol, **run.fixed}
+        # a parameter the rig's FMU does not have (bolt.* on the bar) cannot act there: drop it
+        start.update({k: v for k, v in params.items() if k in names})
+        start = {k: (bool(v) if k.split(".")[-1] in _FLAGS else v) for k, v in start.items() if k in names}
+        outs = RIG_OUTPUTS[run.rig]
+        try:
+            res = fmpy.simulate_fmu(unpacked, model_description=md, fmi_type="CoSimulation",
+                                    stop_time=run.duration_s, output_interval=self.output_interval,
+                                    start_values=start, output=list(outs.values()))
+        except Exception as e:  # fmpy raises plain Exception on an FMI error status
+            raise SimulationError(f"{path.name} for bundle {bundle} with {dict(params)}: {e}") from e
+        sig = {col: np.asarray(res[o], dtype=float) for col, o in outs.items()}
+        for col, y in sig.items():
+            if not np.all(np.isfinite(y)):
+                raise SimulationError(f"{path.name} for bundle {bundle}: non-finite {col} "
+                                      f"with {dict(params)}")
+        return np.asarray(res["time"], dtype=float), sig
+
+    def __call__(self, params: Mapping[str, float], bundles: Sequence[str] | None = None
+                 ) -> dict[str, tuple[np.ndarray, dict[str, np.ndarray]]]:
+        names = list(self.runs) if bundles is None else [b for b in bundles if b in self.runs]
+        with ThreadPoolExecutor(max_workers=max(1, self.workers)) as pool:  # ctypes drops the GIL
+            results = list(pool.map(lambda b: self.run_one(b, params), names))
+        return dict(zip(names, results))
+
+    def restricted(self, bundles: Sequence[str]):  # noqa: ANN201 - a Simulate callable
+        return lambda params: self(params, bundles)
+
+
+_FLAGS = {"battery_sag", "socket_backlash", "jaw_edge_contact", "anvil_torsion_mode", "hand_reaction",
+          "thread_friction_preload", "stribeck_thread", "head_misalignment"}

@@ -1,0 +1,58 @@
+"""Calibration recovers parameters of the project's own model from data it generated, passed
+through the paper's measurement chain (5th-order Bessel 20 kHz, 50 kHz sampling, 1 % noise)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from impactsim.calibration.config import CalibrationConfig
+from impactsim.calibration.engine import FmuEngine
+from impactsim.calibration.execution import Runner
+from impactsim.calibration.features import MeasurementChain
+from impactsim.calibration.reference import bundle_targets
+from impactsim.calibration.steps import calibrate
+
+DURATION, SETTLE = 0.32, 0.12
+TRUTH = {"socket.k": 16500.0, "motor.d_m": 1.27e-3}
+
+
+def _bundle(path, t, y):  # noqa: ANN001, ANN202
+    path.mkdir()
+    pd.DataFrame({"time_s": t, "torque_Nm": y}).to_csv(path / "signals.csv", index=False)
+    (path / "meta.yaml").write_text(yaml.safe_dump({
+        "format": "impact-measurement/1", "rig": "hopkinson_bar", "speed": "medium",
+        "motor_speed_rpm": 12000, "sample_rate_hz": 50000,
+        "filter": {"kind": "bessel", "order": 5, "cutoff_hz": 20000}}))
+    return path
+
+
+def test_recovers_two_parameters_within_their_confidence_intervals(tmp_path):
+    chain = MeasurementChain(sample_rate_hz=50e3, cutoff_hz=20e3, order=5, noise_rel=0.01)
+    engine = FmuEngine(output_interval=1e-5, t_settle=SETTLE, measurement=chain)
+    raw = engine.simulate(TRUTH, "medium", DURATION, None, ["measured_torque"])
+    t, y = chain.apply(raw["time"], raw["measured_torque"], np.random.default_rng(99))
+    speed, targets = bundle_targets(_bundle(tmp_path / "hb_medium", t, y), t_min=SETTLE)
+    assert speed == "medium" and {x.name for x in targets} >= {"peak_mean", "width_mean", "interval_mean"}
+
+    cfg = CalibrationConfig.model_validate({
+        "format": "impactsim-calibration/1",
+        "runs": {"duration": DURATION},
+        "parameters": {"socket.k": {"start": 15000.0, "min": 8000.0, "max": 30000.0, "step": 0.05},
+                       "motor.d_m": {"start": 1.2e-3, "min": 0.8e-3, "max": 1.6e-3, "step": 0.05}},
+        "steps": [{"name": "impact contact and motor line", "parameters": "all",
+                   "targets": ["peak_mean", "width_mean", "interval_mean"]}],
+        "max_nfev": 8})
+    with Runner(engine, scheduler="sync", progress=False) as runner:
+        res = calibrate(cfg, targets, speed, runner)
+    step = res.steps[0]
+    assert step.fitted == ["socket.k", "motor.d_m"], step.pre_identifiability["notes"]
+    ci = step.identifiability["ci95"]
+    for name, true in TRUTH.items():
+        lo, hi = ci[name]
+        assert lo < true < hi, (name, lo, true, hi, res.values[name])
+        # the interval is informative, not the whole admissible range
+        assert (hi - lo) < 0.5 * (cfg.parameters[name].max - cfg.parameters[name].min)
+    # and the start value (7-10 % off) is outside at least one interval
+    assert any(not (ci[n][0] < cfg.parameters[n].start < ci[n][1]) for n in TRUTH)

@@ -1,0 +1,113 @@
+"""Ranking and significance rule on synthetic feature tables: a known effect gets the verdict,
+a control gets none; the fit interface recovers a known parameter through `simulate`."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from impactsim.diagnosis.effects import EFFECTS, Effect, fit_effect, rank_candidates
+from impactsim.diagnosis.features import compute_features
+from impactsim.diagnosis.segmentation import segment
+from impactsim.measurement.bundle import BundleMeta
+
+from .synth import train
+
+FS = 50000.0
+BUNDLES = {"d1": 0.025, "h1": 0.03, "h2": 0.02}  # impact interval per bundle (speed level)
+
+
+def sag_peaks(n: int, interval: float, sag: float, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return 200.0 * (1 - sag * np.arange(n) * interval) + 8.0 * rng.standard_normal(n)
+
+
+def side(sag: float, ring: float, seed: int) -> dict:
+    out = {}
+    for i, (b, dt) in enumerate(BUNDLES.items()):
+        n = int(0.4 / dt)
+        t, sig = train(n=n, interval=dt, fs=FS, peaks=sag_peaks(n, dt, sag, seed + i), ring=ring)
+        sig["torque_Nm"] = sig["torque_Nm"] + np.random.default_rng(seed + 10 + i).normal(0, 1.5, t.size)
+        out[b] = compute_features(segment(t, sig, "hopkinson_bar"), FS, seed=seed)
+    return out
+
+
+@pytest.fixture(scope="module")
+def sides() -> dict:
+    return {"meas_sag": side(0.5, 0.0, 100), "meas_plain": side(0.0, 0.0, 200), "base": side(0.0, 0.0, 300),
+            "sag": side(0.5, 0.0, 400), "ring": side(0.0, 25.0, 500), "tiny": side(0.02, 0.0, 600)}
+
+
+def test_known_effect_gets_the_verdict(sides) -> None:
+    r = rank_candidates(sides["meas_sag"], sides["base"],
+                        {"battery_sag": sides["sag"], "anvil_torsion_mode": sides["ring"],
+                         "hand_reaction": sides["tiny"]}, diagnose=["d1"], holdout=["h1", "h2"], n_boot=100)
+    assert r.verdict == "battery_sag"
+    top = r.table.iloc[0]
+    assert top.effect == "battery_sag" and top.significant and top.reduction >= 0.5
+    assert top.key_element == EFFECTS["battery_sag"].key_element
+    assert top.gap_holdout_before > 1.5 and top.gap_holdout_after < top.gap_holdout_before / 2
+    assert not r.table.significant.iloc[1:].any() and not r.table.within_margin.any()
+
+
+def test_control_gets_none(sides) -> None:
+    r = rank_candidates(sides["meas_plain"], sides["base"],
+                        {"battery_sag": sides["sag"], "anvil_torsion_mode": sides["ring"],
+                         "hand_reaction": sides["tiny"]}, diagnose=["d1"], holdout=["h1", "h2"], n_boot=100)
+    assert r.verdict == "none"
+    assert not r.table.significant.any()
+    # wrong effects make the holdout worse, not better
+    assert (r.table.set_index("effect").loc[["battery_sag", "anvil_torsion_mode"], "reduction"] < 0).all()
+
+
+def test_fit_recovers_a_known_parameter() -> None:
+    """`simulate` stands in for the calibrated engine: peak sag proportional to a parameter."""
+    n = 16
+    t, sig = train(n=n, interval=0.025, fs=FS, peaks=sag_peaks(n, 0.025, 0.5, 100))
+    sig["torque_Nm"] = sig["torque_Nm"] + np.random.default_rng(110).normal(0, 1.5, t.size)
+    meas = {"d1": compute_features(segment(t, sig, "hopkinson_bar"), FS)}
+    meta = BundleMeta(format="impact-measurement/1", rig="hopkinson_bar", speed="medium",
+                      sample_rate_hz=FS, filter=None)
+    calls = []
+
+    def simulate(params):
+        calls.append(dict(params))
+        sag = params["motor.sag_V_per_kJ"] / 100.0 if params.get("motor.battery_sag") else 0.0
+        n = 16
+        t, sig = train(n=n, interval=0.025, fs=FS, peaks=sag_peaks(n, 0.025, sag, 7))
+        sig["torque_Nm"] = sig["torque_Nm"] + np.random.default_rng(8).normal(0, 1.5, t.size)
+        return {"d1": (t, sig)}
+
+    eff = Effect("battery_sag", "C motor / battery", "motor.battery_sag",
+                 {"motor.sag_V_per_kJ": (20.0, 0.0, 150.0)}, ("hopkinson_bar",))
+    base = fit_effect(None, simulate, meas, {"d1": meta}, ["d1"], {})
+    res = fit_effect(eff, simulate, meas, {"d1": meta}, ["d1"], {}, max_evaluations=25)
+    assert res.parameters["motor.sag_V_per_kJ"] == pytest.approx(50.0, abs=12.0)
+    assert res.gap_fit < 0.5 * base.gap_fit
+    assert all(c.get("motor.battery_sag") == 1.0 for c in calls[1:]) and len(calls) <= 26
+
+
+def test_fit_survives_failing_corners_and_reports_total_failure() -> None:
+    n = 16
+    t, sig = train(n=n, interval=0.025, fs=FS, peaks=sag_peaks(n, 0.025, 0.5, 100))
+    meas = {"d1": compute_features(segment(t, sig, "hopkinson_bar"), FS)}
+    meta = BundleMeta(format="impact-measurement/1", rig="hopkinson_bar", speed="medium",
+                      sample_rate_hz=FS, filter=None)
+    eff = Effect("battery_sag", "C motor / battery", "motor.battery_sag",
+                 {"motor.sag_V_per_kJ": (20.0, 0.0, 150.0)}, ("hopkinson_bar",))
+
+    def simulate(params):
+        if params["motor.sag_V_per_kJ"] > 60.0:  # the model cannot run there
+            raise RuntimeError("fmi2DoStep failed")
+        sag = params["motor.sag_V_per_kJ"] / 100
+        tt, s = train(n=n, interval=0.025, fs=FS, peaks=sag_peaks(n, 0.025, sag, 7))
+        return {"d1": (tt, s)}
+
+    res = fit_effect(eff, simulate, meas, {"d1": meta}, ["d1"], {}, max_evaluations=12)
+    assert 0.0 <= res.parameters["motor.sag_V_per_kJ"] <= 60.0 and np.isfinite(res.gap_fit)
+
+    def broken(params):
+        raise RuntimeError("fmi2ExitInitializationMode failed")
+
+    with pytest.raises(ValueError, match="every fit evaluation failed.*ExitInitialization"):
+        fit_effect(eff, broken, meas, {"d1": meta}, ["d1"], {}, max_evaluations=4)

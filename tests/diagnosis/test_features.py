@@ -1,0 +1,71 @@
+"""Features against trains whose values are known in closed form, and the scatter rules."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from impactsim.diagnosis.features import PRELOAD_LEVEL_N, compute_features
+from impactsim.diagnosis.segmentation import segment
+
+from .synth import train
+
+FS = 150000.0
+
+
+def feats(rig: str = "hopkinson_bar", **kw):
+    t, sig = train(fs=FS, **kw)
+    return compute_features(segment(t, sig, rig), FS).summary
+
+
+def test_pulse_features_and_scatter() -> None:
+    rng = np.random.default_rng(0)
+    peaks = 200.0 + 15.0 * rng.standard_normal(30)
+    s = feats(n=30, peaks=peaks)
+    assert s.at[("3c", "peak_torque"), "value"] == pytest.approx(peaks.mean(), rel=1e-3)
+    assert s.at[("3c", "peak_torque"), "std"] == pytest.approx(peaks.std(ddof=1), rel=2e-2)
+    assert s.at[("3c", "peak_torque"), "scatter"] == s.at[("3c", "peak_torque"), "std"]
+    # bootstrap SE of the mean ~ std / sqrt(n)
+    assert s.at[("3c", "peak_torque"), "se"] == pytest.approx(peaks.std(ddof=1) / np.sqrt(30), rel=0.25)
+    frac = 1 - 2 * np.arcsin(0.1) / np.pi
+    assert s.at[("3c", "pulse_duration"), "value"] == pytest.approx(frac * 3e-4, rel=5e-3)
+    assert s.at[("cycle", "impact_interval"), "value"] == pytest.approx(0.025, abs=1e-6)
+    # a perfectly regular interval does not scatter: the floor (2 % of the value) applies
+    assert s.at[("cycle", "impact_interval"), "scatter"] == pytest.approx(0.02 * 0.025, rel=1e-3)
+    assert abs(s.at[("cycle", "peak_trend"), "value"]) < 3 * s.at[("cycle", "peak_trend"), "se"]
+
+
+def test_peak_trend_is_the_relative_slope() -> None:
+    n, dt = 30, 0.025
+    peaks = 200.0 * (1 - 0.4 * np.arange(n) * dt)  # -40 %/s
+    s = feats(n=n, peaks=peaks)
+    slope = -0.4 * 200.0 / peaks.mean()
+    assert s.at[("cycle", "peak_trend"), "value"] == pytest.approx(slope, rel=1e-3)
+
+
+def test_hf_energy_sees_ringing_after_the_pulse() -> None:
+    quiet, ringing = feats(n=10), feats(n=10, ring=20.0)
+    # 12 kHz, amplitude 20, decay 0.5 ms: energy 20^2/2 * tau/2 = 0.05 N^2 m^2 s (most inside 2 ms)
+    gain = ringing.at[("4", "hf_energy"), "value"] - quiet.at[("4", "hf_energy"), "value"]
+    assert gain == pytest.approx(20.0 ** 2 / 2 * 5e-4 / 2, rel=0.15)
+    assert ringing.at[("4", "abatement_rms"), "value"] > 5 * quiet.at[("4", "abatement_rms"), "value"]
+
+
+def test_tightening_features() -> None:
+    thread = 120.0 + 2.0 * np.arange(24)
+    s = feats("bolted_joint", n=24, gain=1250.0, thread=thread)
+    assert s.at[("tightening", "preload_gain"), "value"] == pytest.approx(1250.0, rel=1e-6)
+    # 20 impacts of 1250 N reach 25 kN: from impact 1 to impact 20 = 19 intervals
+    assert s.at[("tightening", "impacts_to_preload"), "value"] == PRELOAD_LEVEL_N / 1250.0
+    assert s.at[("tightening", "time_to_preload"), "value"] == pytest.approx(19 * 0.025, abs=1e-5)
+    # slope 2 N m per impact over mean 143 N m, times 24 impacts
+    trend = s.at[("tightening", "thread_peak_trend"), "value"]
+    assert trend == pytest.approx(2.0 / thread.mean() * 24, rel=1e-2)
+    assert s.at[("3c", "thread_ratio"), "value"] == pytest.approx(np.mean(thread / 200.0), rel=3e-3)
+    assert ("tightening", "gain_trend") in s.index
+
+
+def test_weak_impacts_need_three_samples_for_a_scatter() -> None:
+    s = feats(n=12, weak={3: (3e-3, 40.0)})
+    assert s.at[("3b", "weak_peak"), "n"] == 1 and np.isnan(s.at[("3b", "weak_peak"), "scatter"])
+    assert s.at[("cycle", "weak_per_cycle"), "value"] == pytest.approx(1 / 12)

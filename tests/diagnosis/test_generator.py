@@ -1,0 +1,47 @@
+"""Benchmark-case generator: the case it writes is a valid impact-diagnosis-case/2 with the
+standard split, the measurement chain applied, and the answer outside the case folder. The FMU
+simulation is replaced by synthetic trains (the FMU runs belong to the benchmark)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from impactsim.diagnosis.generator import LAYOUT, generate_case
+from impactsim.measurement import read_case
+
+from .synth import train
+
+
+def fake_simulator(params):
+    out = {}
+    for name, (rig, _, _, _) in LAYOUT.items():
+        if rig == "bolted_joint":
+            t, sig = train(n=12, interval=0.02, fs=2e5, gain=2500.0, thread=np.full(12, 150.0))
+        else:
+            t, sig = train(n=10, interval=0.025, fs=2e5, peaks=np.full(10, 180.0))
+        out[name] = (t, sig)
+    return out
+
+
+def test_generated_case_reads_and_hides_the_answer(tmp_path) -> None:
+    path = generate_case(tmp_path / "cases" / "c1", "stribeck_thread", seed=3, simulator=fake_simulator)
+    case = read_case(path)
+    assert case.calibrate == ["hb_medium"] and case.diagnose == ["hb_fast", "bj_medium"]
+    assert case.holdout == ["hb_slow", "bj_fast"]
+    assert sorted(p.name for p in path.iterdir()) == sorted([*LAYOUT, "case.yaml"])
+    answer = json.loads((tmp_path / "cases" / "c1.answer.json").read_text())
+    assert answer["effect"] == "stribeck_thread" and answer["parameters"]["bolt.stribeck_thread"] == 1.0
+    assert not any("stribeck" in p.read_text() for p in path.rglob("*.yaml"))
+    hb, bj = case.bundles["hb_medium"], case.bundles["bj_medium"]
+    assert hb.meta.sample_rate_hz == 50000 and bj.meta.sample_rate_hz == 150000
+    assert hb.meta.filter.cutoff_hz == 20000 and hb.meta.n_impacts == 10
+    # 1 % noise of full scale on the quiet torque, Bessel-smoothed peak (0.3 ms half sine: ~3 % lower)
+    quiet = hb.data.torque_Nm[hb.data.time_s < 0.009]
+    assert quiet.std() == pytest.approx(0.01 * hb.data.torque_Nm.abs().max(), rel=0.2)
+    assert 0.9 * 180 < hb.data.torque_Nm.max() < 180 * 1.05
+    # the rig stops 15 ms after the 25 kN target preload
+    t25 = bj.data.time_s[bj.data.preload_N >= 25000].iloc[0]
+    assert bj.data.time_s.iloc[-1] == pytest.approx(t25 + 0.015, abs=1e-4)

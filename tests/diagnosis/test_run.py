@@ -1,0 +1,127 @@
+"""The diagnose command end to end where it needs no simulation: the example cases against each
+other (reference mode), and partial reports for broken cases."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+from impactsim.diagnosis.run import diagnose
+
+EXAMPLES = Path(__file__).resolve().parents[3] / "shared" / "data" / "examples"
+
+
+def test_reference_mode_locates_the_bolted_joint(tmp_path: Path) -> None:
+    """ex_stribeck differs from ex_none by a Stribeck thread friction that acts on the bolted joint
+    only (and by seeds): its bolted-joint bundles must carry the larger gap."""
+    cases = {}
+    for src in ("ex_stribeck", "ex_none"):  # three of the five bundles keep the test quick
+        cases[src] = tmp_path / src
+        for b in ("hb_medium", "bj_medium", "bj_fast"):
+            shutil.copytree(EXAMPLES / src / b, cases[src] / b)
+        (cases[src] / "case.yaml").write_text("format: impact-diagnosis-case/2\ncalibrate: [hb_medium]\n"
+                                              "diagnose: [bj_medium]\nholdout: [bj_fast]\n")
+    o = diagnose(cases["ex_stribeck"], tmp_path / "out", reference=cases["ex_none"], progress=False)
+    d = json.loads(o.json_path.read_text())
+    assert d["case"] == "ex_stribeck" and d["status"] == "partial" and d["verdict"] == "none"
+    loc = d["localization"]
+    by_bundle = {}
+    for e in loc:
+        by_bundle.setdefault(e["bundle"], []).append(e["z"] ** 2)
+    rms = {b: (sum(v) / len(v)) ** 0.5 for b, v in by_bundle.items()}
+    assert min(rms["bj_medium"], rms["bj_fast"]) > 2 * rms["hb_medium"]
+    assert (tmp_path / "out" / "report.html").stat().st_size > 50_000
+    assert (tmp_path / "out" / "heatmap.png").exists()
+
+
+def test_missing_bundle_gives_a_partial_report(tmp_path: Path) -> None:
+    case = small_case(tmp_path)
+    shutil.rmtree(case / "bj_fast")
+    o = diagnose(case, tmp_path / "out", simulator_factory=None, progress=False)
+    d = json.loads(o.json_path.read_text())
+    assert d["status"] == "partial" and "bj_fast" in d["missing"][0] and "no folder" in d["missing"][0]
+    assert "Partial report" in o.html_path.read_text()
+
+
+def small_case(tmp_path: Path) -> Path:
+    """Two bundles of ex_none: enough for a case, quick to read."""
+    case = tmp_path / "case"
+    for b in ("hb_medium", "bj_fast"):
+        shutil.copytree(EXAMPLES / "ex_none" / b, case / b)
+    (case / "case.yaml").write_text("format: impact-diagnosis-case/2\ncalibrate: [hb_medium]\n"
+                                    "diagnose: []\nholdout: [bj_fast]\n")
+    return case
+
+
+def test_bundle_without_preload_is_reported(tmp_path: Path) -> None:
+    case = small_case(tmp_path)
+    csv = case / "bj_fast" / "signals.csv"
+    lines = csv.read_text().splitlines()
+    csv.write_text("\n".join(",".join(line.split(",")[:2]) for line in lines) + "\n")
+    o = diagnose(case, tmp_path / "out", simulator_factory=None, progress=False)
+    assert any("bj_fast" in m and "preload_N" in m for m in o.missing)
+    assert any("no simulator" in m for m in o.missing)
+
+
+def fake_engine(params, bundles=None):
+    """Stands in for the FMU simulator: the anvil torsion mode adds ringing after each pulse
+    (amplitude proportional to anvil.k_t), battery sag makes the peaks fall over the run."""
+    import zlib
+
+    import numpy as np
+
+    from impactsim.diagnosis.generator import LAYOUT
+
+    from .synth import train
+
+    ring = 30.0 * params.get("anvil.k_t", 3e4) / 3e4 if params.get("anvil.anvil_torsion_mode") else 0.0
+    sag = params.get("motor.sag_V_per_kJ", 0.0) / 40.0 if params.get("motor.battery_sag") else 0.0
+    out = {}
+    for name, (rig, speed, _, _) in LAYOUT.items():
+        if bundles is not None and name not in bundles:
+            continue
+        dt = {"slow": 0.03, "medium": 0.025, "fast": 0.02}[speed]
+        n = 14
+        rng = np.random.default_rng(zlib.crc32(f"{name} {ring:.3f} {sag:.4f}".encode()))
+        peaks = 200.0 * (1 - sag * np.arange(n) * dt) + 10.0 * rng.standard_normal(n)
+        if rig == "bolted_joint":
+            t, sig = train(n=n, interval=dt, fs=2e5, peaks=peaks, ring=ring, gain=2000.0,
+                           thread=0.5 * peaks)
+        else:
+            t, sig = train(n=n, interval=dt, fs=2e5, peaks=peaks, ring=ring)
+        out[name] = (t, sig)
+    return out
+
+
+def test_diagnose_end_to_end_finds_the_withheld_effect(tmp_path: Path) -> None:
+    from impactsim.diagnosis.generator import generate_case
+
+    case = generate_case(tmp_path / "case_anvil", "anvil_torsion_mode", seed=1, simulator=fake_engine,
+                         bundles=["hb_medium", "hb_fast", "hb_slow"])
+    o = diagnose(case, tmp_path / "out", simulator_factory=lambda c: fake_engine,
+                 effects=["battery_sag", "anvil_torsion_mode"], max_evaluations=4, n_boot=100,
+                 progress=False)
+    d = json.loads(o.json_path.read_text())
+    assert d["verdict"] == "anvil_torsion_mode"
+    top = d["ranking"][0]
+    assert top["reduction"] >= 0.5 and top["gap_holdout_after"] < top["gap_holdout_before"]
+    assert d["localization"][0]["state"] in ("4", "3c")  # ringing: during/after the pulse
+    html = o.html_path.read_text()
+    assert html.count("data:image/png;base64,") >= 4 and "anvil_torsion_mode" in html
+
+
+def test_failing_calibration_gives_a_partial_report(tmp_path: Path) -> None:
+    from impactsim.diagnosis.generator import generate_case
+
+    case = generate_case(tmp_path / "c", None, seed=2, simulator=fake_engine,
+                         bundles=["hb_medium", "hb_slow"])
+
+    def calibrator(case, simulate):
+        raise RuntimeError("optimiser diverged at jaws.k = -1")
+
+    o = diagnose(case, tmp_path / "out", simulator_factory=lambda c: fake_engine, calibrator=calibrator,
+                 fit=False, progress=False)
+    assert any("base calibration failed" in m and "jaws.k = -1" in m for m in o.missing)
+    d = json.loads(o.json_path.read_text())
+    assert d["status"] == "partial" and d["baseline"]["parameters"] == {} and d["localization"]

@@ -1,0 +1,57 @@
+"""Case reader: the split lists, every bundle in exactly one list, clear errors."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from impactsim.measurement import MeasurementError, read_case
+
+from .test_bundle import EXAMPLES, make
+
+CASE = "format: impact-diagnosis-case/2\ncalibrate: [a]\ndiagnose: [b]\nholdout: [c]\n"
+
+
+def make_case(tmp_path: Path, text: str = CASE, names: tuple[str, ...] = ("a", "b", "c")) -> Path:
+    for n in names:
+        src = make(tmp_path / "src")
+        shutil.copytree(src, tmp_path / "case" / n, dirs_exist_ok=True)
+    (tmp_path / "case" / "case.yaml").write_text(text)
+    return tmp_path / "case"
+
+
+def test_example_case() -> None:
+    c = read_case(EXAMPLES / "ex_stribeck")
+    assert c.name == "ex_stribeck" and c.calibrate == ["hb_medium"]
+    assert c.diagnose == ["hb_fast", "bj_medium"] and c.holdout == ["hb_slow", "bj_fast"]
+    assert set(c.bundles) == {"hb_slow", "hb_medium", "hb_fast", "bj_medium", "bj_fast"}
+    assert c.role("bj_fast") == "holdout" and not c.errors
+
+
+def test_good_case(tmp_path: Path) -> None:
+    assert read_case(make_case(tmp_path)).names("calibrate", "holdout") == ["a", "c"]
+
+
+@pytest.mark.parametrize("text,match", [
+    (CASE.replace("/2", "/1"), "key 'format'"),
+    (CASE.replace("holdout: [c]\n", ""), "key 'holdout'.*missing"),
+    (CASE.replace("diagnose: [b]", "diagnose: b"), "key 'diagnose'.*list"),
+    (CASE.replace("holdout: [c]", "holdout: [c, a]"), "'a'.*both.*'calibrate'.*'holdout'"),
+    (CASE.replace("holdout: [c]", "holdout: []"), r"\['c'\] are in no list"),
+    (CASE.replace("holdout: [c]", "holdout: [c, d]"), "'d' is listed but there is no folder"),
+])
+def test_structural_errors(tmp_path: Path, text: str, match: str) -> None:
+    with pytest.raises(MeasurementError, match=match) as e:
+        read_case(make_case(tmp_path, text))
+    assert e.value.file.name == "case.yaml"
+
+
+def test_bad_bundle_raises_or_is_collected(tmp_path: Path) -> None:
+    case = make_case(tmp_path)
+    (case / "b" / "meta.yaml").write_text("format: impact-measurement/1\nrig: hopkinson_bar\n")
+    with pytest.raises(MeasurementError, match="key 'speed'"):
+        read_case(case)
+    c = read_case(case, errors="collect")
+    assert set(c.bundles) == {"a", "c"} and "speed" in c.errors["b"]
