@@ -8,8 +8,6 @@ import pytest
 
 from impactsim.calibration.reference import ReferenceError, bundle_targets, load_table1, table1_targets
 
-EXAMPLES = Path(__file__).resolve().parents[3] / "shared" / "data" / "examples"
-
 
 def test_table1_holds_the_papers_numbers():
     t = load_table1()
@@ -35,10 +33,10 @@ def test_bad_table_names_file_and_key(tmp_path):
                                                ("ex_none/hb_medium", 183.03, 18.18),
                                                ("ex_none/hb_fast", 212.44, 22.96),
                                                ("ex_stribeck/hb_medium", 183.07, 20.69)])
-def test_bundle_targets_count_main_impacts_as_the_measurements_state(bundle, mean, std):
+def test_bundle_targets_count_main_impacts_as_the_measurements_state(bundle, mean, std, examples):
     # the bundles' README states these per-bundle facts; weak re-impacts (~42 N·m at slow,
     # between the ~130 N·m main impacts) are not counted
-    speed, targets = bundle_targets(EXAMPLES / bundle)
+    speed, targets = bundle_targets(examples / bundle)
     tg = {x.name: x.value for x in targets}
     assert speed == bundle.split("_")[-1]
     assert tg["peak_mean"] == pytest.approx(mean, abs=0.01)

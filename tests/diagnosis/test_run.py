@@ -9,17 +9,15 @@ from pathlib import Path
 
 from impactsim.diagnosis.run import diagnose
 
-EXAMPLES = Path(__file__).resolve().parents[3] / "shared" / "data" / "examples"
 
-
-def test_reference_mode_locates_the_bolted_joint(tmp_path: Path) -> None:
+def test_reference_mode_locates_the_bolted_joint(tmp_path: Path, examples: Path) -> None:
     """ex_stribeck differs from ex_none by a Stribeck thread friction that acts on the bolted joint
     only (and by seeds): its bolted-joint bundles must carry the larger gap."""
     cases = {}
     for src in ("ex_stribeck", "ex_none"):  # three of the five bundles keep the test quick
         cases[src] = tmp_path / src
         for b in ("hb_medium", "bj_medium", "bj_fast"):
-            shutil.copytree(EXAMPLES / src / b, cases[src] / b)
+            shutil.copytree(examples / src / b, cases[src] / b)
         (cases[src] / "case.yaml").write_text("format: impact-diagnosis-case/2\ncalibrate: [hb_medium]\n"
                                               "diagnose: [bj_medium]\nholdout: [bj_fast]\n")
     o = diagnose(cases["ex_stribeck"], tmp_path / "out", reference=cases["ex_none"], progress=False)
@@ -35,8 +33,8 @@ def test_reference_mode_locates_the_bolted_joint(tmp_path: Path) -> None:
     assert (tmp_path / "out" / "heatmap.png").exists()
 
 
-def test_missing_bundle_gives_a_partial_report(tmp_path: Path) -> None:
-    case = small_case(tmp_path)
+def test_missing_bundle_gives_a_partial_report(tmp_path: Path, examples: Path) -> None:
+    case = small_case(tmp_path, examples)
     shutil.rmtree(case / "bj_fast")
     o = diagnose(case, tmp_path / "out", simulator_factory=None, progress=False)
     d = json.loads(o.json_path.read_text())
@@ -44,18 +42,18 @@ def test_missing_bundle_gives_a_partial_report(tmp_path: Path) -> None:
     assert "Partial report" in o.html_path.read_text()
 
 
-def small_case(tmp_path: Path) -> Path:
+def small_case(tmp_path: Path, examples: Path) -> Path:
     """Two bundles of ex_none: enough for a case, quick to read."""
     case = tmp_path / "case"
     for b in ("hb_medium", "bj_fast"):
-        shutil.copytree(EXAMPLES / "ex_none" / b, case / b)
+        shutil.copytree(examples / "ex_none" / b, case / b)
     (case / "case.yaml").write_text("format: impact-diagnosis-case/2\ncalibrate: [hb_medium]\n"
                                     "diagnose: []\nholdout: [bj_fast]\n")
     return case
 
 
-def test_bundle_without_preload_is_reported(tmp_path: Path) -> None:
-    case = small_case(tmp_path)
+def test_bundle_without_preload_is_reported(tmp_path: Path, examples: Path) -> None:
+    case = small_case(tmp_path, examples)
     csv = case / "bj_fast" / "signals.csv"
     lines = csv.read_text().splitlines()
     csv.write_text("\n".join(",".join(line.split(",")[:2]) for line in lines) + "\n")

@@ -9,8 +9,6 @@ import pytest
 
 from impactsim.measurement import MeasurementError, read_bundle
 
-EXAMPLES = Path(__file__).resolve().parents[3] / "shared" / "data" / "examples"
-
 META = """format: impact-measurement/1
 rig: hopkinson_bar
 speed: medium
@@ -124,8 +122,8 @@ def test_reader_writes_nothing(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("name", ["hb_slow", "hb_medium", "hb_fast", "bj_medium", "bj_fast"])
-def test_examples_read(name: str) -> None:
-    b = read_bundle(EXAMPLES / "ex_none" / name)
+def test_examples_read(name: str, examples: Path) -> None:
+    b = read_bundle(examples / "ex_none" / name)
     assert b.data.time_s.iloc[-1] == pytest.approx(b.meta.duration_s, abs=2 / b.meta.sample_rate_hz)
     if name.startswith("bj"):
         assert b.rig == "bolted_joint" and b.has("preload_N") and b.has("thread_torque_Nm")

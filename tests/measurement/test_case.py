@@ -9,7 +9,7 @@ import pytest
 
 from impactsim.measurement import MeasurementError, read_case
 
-from .test_bundle import EXAMPLES, make
+from .test_bundle import make
 
 CASE = "format: impact-diagnosis-case/2\ncalibrate: [a]\ndiagnose: [b]\nholdout: [c]\n"
 
@@ -22,8 +22,8 @@ def make_case(tmp_path: Path, text: str = CASE, names: tuple[str, ...] = ("a", "
     return tmp_path / "case"
 
 
-def test_example_case() -> None:
-    c = read_case(EXAMPLES / "ex_stribeck")
+def test_example_case(examples: Path) -> None:
+    c = read_case(examples / "ex_stribeck")
     assert c.name == "ex_stribeck" and c.calibrate == ["hb_medium"]
     assert c.diagnose == ["hb_fast", "bj_medium"] and c.holdout == ["hb_slow", "bj_fast"]
     assert set(c.bundles) == {"hb_slow", "hb_medium", "hb_fast", "bj_medium", "bj_fast"}
