@@ -189,6 +189,7 @@ effects:
     params:
       backlash: {var: hammer.socket.b, value: 0.02, unit: rad}
       damping_fade_in: {var: hammer.socket.phi_damp, value: 1.0e-4, unit: rad}
+      flank_damping: {var: hammer.socket.d_flank, value: 1.0, unit: N.m.s/rad}
   jaw_edge_contact:
     enabled: false
     switch: hammer.jaws.jaw_edge_contact

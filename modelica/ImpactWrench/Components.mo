@@ -309,6 +309,7 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     parameter Boolean socket_backlash = false "Effect socket_backlash: angular clearance in the socket drive";
     parameter Real b(unit = "rad", min = 0) = 0.02 "socket_backlash: total angular clearance";
     parameter Real phi_damp(unit = "rad", min = 1e-9) = 1e-4 "socket_backlash: twist over which the damping fades in after contact";
+    parameter Real d_flank(unit = "N.m.s/rad", min = 0) = 1.0 "socket_backlash: damping of the drive flanks in contact, unilateral (pushes, never pulls; none in the gap)";
     final parameter Real b_half = if socket_backlash then b / 2 else 0;
     Real phi_tw(unit = "rad") "Twist anvil minus joint side";
     Real w_tw(unit = "rad/s") "Twist rate";
@@ -320,9 +321,9 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
   equation
     phi_c = phi_tw - max(min(phi_tw, b_half), -b_half);
     cf = if socket_backlash then min(1, abs(phi_c) / phi_damp) else 1;
-    tau_s = k * phi_c + d * cf * w_tw;
+    tau_s = if socket_backlash then (if phi_c > 0 then max(0, k * phi_c + d_flank * cf * w_tw) else min(0, k * phi_c + d_flank * cf * w_tw)) else k * phi_c + d * cf * w_tw;
     E_stored = 0.5 * k * phi_c ^ 2;
-    P_loss = d * cf * w_tw ^ 2;
+    P_loss = if socket_backlash then (tau_s - k * phi_c) * w_tw else d * cf * w_tw ^ 2;
   end PartialSocket;
 
   model Socket "CSS socket between anvil flange and joint flange (WSP socket drive); states 3a-3c, 4"
@@ -383,7 +384,8 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     parameter Real stribeck_peak(min = 0) = 0.6 "stribeck_thread: breakaway excess of mu_G";
     parameter Real stribeck_w(unit = "rad/s", min = 1e-6) = 3.0 "stribeck_thread: Stribeck speed";
     parameter Boolean head_misalignment = false "Effect head_misalignment: bearing face not perpendicular, joint stiffens progressively";
-    parameter Real mis_phi(unit = "rad", min = 1e-6) = 0.1 "head_misalignment: rotation over which the full stiffness builds up";
+    parameter Real mis_phi(unit = "rad", min = 0) = 0.1 "head_misalignment: rotation over which the full stiffness builds up (0 = no misalignment, the base law)";
+    final parameter Real mis_div(unit = "rad") = max(mis_phi, 1e-300) "mis_phi as a divisor: exp(-phi/mis_div) = 0 for phi > 0 at mis_phi = 0, so the law tends continuously to the base law";
     final parameter Real k_ser(unit = "N/m") = k_b * k_p / (k_b + k_p) "Bolt and clamped parts in series";
     final parameter Real kF(unit = "N/rad") = P / (2 * pi) * k_ser "Preload per rotation after snug";
     ImpactWrench.Interfaces.Flange_a flange "Bolt head (socket side)";
@@ -401,7 +403,7 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
   equation
     phi = flange.phi;
     w = der(phi);
-    phi_p = if head_misalignment then max(phi, 0) - mis_phi * (1 - exp(-max(phi, 0) / mis_phi)) else max(phi, 0);
+    phi_p = if head_misalignment then max(phi, 0) - mis_phi * (1 - exp(-max(phi, 0) / mis_div)) else max(phi, 0);
     F = kF * phi_p;
     mu_G_eff = mu_G * (if thread_friction_preload then 1 + tfp_rise * (1 - exp(-F / tfp_F)) else 1) * (if stribeck_thread then 1 + stribeck_peak * exp(-(w / stribeck_w) ^ 2) else 1);
     tau_pitch = F * P / (2 * pi);
@@ -409,7 +411,7 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     head_torque = F * mu_K * D_Km / 2 * tanh(w / w_reg) + d_head * w;
     tau = thread_torque + head_torque;
     flange.tau = tau;
-    E_stored = P / (2 * pi) * kF * (if head_misalignment then max(phi, 0) ^ 2 / 2 - mis_phi * max(phi, 0) + mis_phi ^ 2 * (1 - exp(-max(phi, 0) / mis_phi)) else max(phi, 0) ^ 2 / 2);
+    E_stored = P / (2 * pi) * kF * (if head_misalignment then max(phi, 0) ^ 2 / 2 - mis_phi * max(phi, 0) + mis_phi ^ 2 * (1 - exp(-max(phi, 0) / mis_div)) else max(phi, 0) ^ 2 / 2);
     P_loss = (tau - tau_pitch) * w;
   end ThreadedJoint;
 

@@ -160,3 +160,60 @@ def test_compiled_model_layout_and_dependencies() -> None:
     assert "tau" in {cm.variables[d - 1].name for d in cm.dependencies[der_w1.vr]}
     assert cm.by_name("i2.phi").start == 0.1
     assert "MODEL_INFO" in cm.c_sources["model_glue.c"]
+
+
+def _md_derivatives(model_name: str) -> list[str]:
+    """The states of the modelDescription's ModelStructure/Derivatives, in order."""
+    import xml.etree.ElementTree as ET
+
+    from impactsim.fmu.model_description import model_description
+
+    cm = compile_model_path(LIB, model_name)
+    root = ET.fromstring(model_description(cm, 2, cm.source_files))
+    variables = root.find("ModelVariables")
+    assert variables is not None
+    names = [sv.get("name") for sv in variables]
+    derivs = root.findall("ModelStructure/Derivatives/Unknown")
+    return [str(names[int(u.get("index", "0")) - 1]) for u in derivs]
+
+
+def test_state_select_prefer_makes_the_spring_deflection_a_state() -> None:
+    ode = ode_for(LIB, "CompilerTests.TwoInertiaSpring")
+    # the deflection and its speed replace one inertia's angle and speed (4 states either way)
+    assert {"spring.phi_rel", "spring.w_rel"} <= set(ode.states) and len(ode.states) == 4
+    absolute = sorted(s for s in ode.states if s.startswith("i"))
+    assert absolute in (["i1.phi", "i1.w"], ["i2.phi", "i2.w"])
+    assert _md_derivatives("CompilerTests.TwoInertiaSpring") == \
+        [f"der({s})" for s in ode.states]
+    # initial deflection solved from the inertias' fixed starts: phi2(0) - phi1(0) = 0.1 - 0
+    pv = [q.default for q in ode.dae.tunable]
+    x0 = dict(zip(ode.states, np.array(ode.start(0.0, pv, ode.calc_params(pv))).ravel()))
+    assert x0["spring.phi_rel"] == pytest.approx(0.1, abs=1e-15) and x0["spring.w_rel"] == 0.0
+    # ... and follows the parameter it came from
+    pv[[q.name for q in ode.dae.tunable].index("i2.phi0")] = 0.3
+    x0 = dict(zip(ode.states, np.array(ode.start(0.0, pv, ode.calc_params(pv))).ravel()))
+    assert x0["spring.phi_rel"] == pytest.approx(0.3, abs=1e-15)
+    # the dynamics in relative coordinates equal the hand-derived ones
+    phi1, w1, phi2, w2 = 0.2, 1.0, 0.25, -0.5
+    full = {"i1.phi": phi1, "i1.w": w1, "i2.phi": phi2, "i2.w": w2,
+            "spring.phi_rel": phi2 - phi1, "spring.w_rel": w2 - w1}
+    v = evaluate(ode, 0.0, [full[s] for s in ode.states], [2.0])
+    tau = 100 * (phi2 - phi1) + 3 * (w2 - w1)
+    a1, a2 = (2.0 + tau) / 2.0, -tau / 0.5
+    assert v["spring.tau"] == pytest.approx(tau, rel=1e-14)
+    assert v["der(spring.w_rel)"] == pytest.approx(a2 - a1, rel=1e-14)
+    assert v["i1.phi"] == pytest.approx(phi1, rel=1e-15) and v["i2.w"] == pytest.approx(w2, rel=1e-15)
+
+
+def test_state_select_avoid_and_always() -> None:
+    avoid = ode_for(LIB, "CompilerTests.TwoInertiaSpringAvoid")
+    assert sorted(avoid.states) == ["i1.phi", "i1.w", "i2.phi", "i2.w"]
+    assert _md_derivatives("CompilerTests.TwoInertiaSpringAvoid") == \
+        [f"der({s})" for s in avoid.states]
+    always = ode_for(LIB, "CompilerTests.TwoInertiaSpringAlways")
+    assert {"spring.phi_rel", "spring.w_rel"} <= set(always.states)
+
+
+def test_state_select_always_that_cannot_hold_is_an_error() -> None:
+    with pytest.raises(ModelError, match=r"x has stateSelect = StateSelect.always.*der\(x\)"):
+        ode_for(LIB, "CompilerTests.AlwaysUnreachable")

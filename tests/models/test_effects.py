@@ -117,6 +117,19 @@ def test_socket_backlash_delays_rise_lowers_and_widens_pulses(manifest_fmus: Pat
     assert pl["interval"].mean() == pytest.approx(pb["interval"].mean(), rel=0.01)
 
 
+def test_socket_backlash_rings_after_the_pulse(manifest_fmus: Path) -> None:
+    """The unilateral flank contact lets the anvil rebound across the clearance and hit the back and
+    front flanks again (rattle): torque in the bar 0.5-2 ms after the peak, where the base pulse has
+    decayed (measured 0.04 N m rms base, 2.1 N m with backlash, medium)."""
+    def after_rms(r: np.ndarray) -> float:
+        t, y = r["time"], r["measured_torque"]
+        e = [np.mean(y[(t > tp + 5e-4) & (t < tp + 2e-3)] ** 2) for tp in _pulses(r)["t_peak"]]
+        return float(np.sqrt(np.mean(e)))
+
+    base, bl = after_rms(_hammer(manifest_fmus, None)), after_rms(_hammer(manifest_fmus, "socket_backlash"))
+    assert bl > 10 * base and bl > 1.0, (base, bl)
+
+
 def test_jaw_edge_contact_changes_peaks_and_their_speed_dependence(manifest_fmus: Path) -> None:
     ratio = {}
     for effect in (None, "jaw_edge_contact"):
@@ -187,6 +200,29 @@ def test_stribeck_peak_only_at_low_sliding_speed(bolt_probes: dict) -> None:
     assert slow_s["thread_torque"] > 1.15 * slow_b["thread_torque"]
     assert fast_s["thread_torque"] == pytest.approx(fast_b["thread_torque"], rel=1e-12)
     assert slow_s["head_torque"] == slow_b["head_torque"] and slow_s["preload"] == slow_b["preload"]
+
+
+def test_stribeck_law_is_the_breakaway_peak_of_the_thread_coefficient(bolt_probes: dict) -> None:
+    """mu_G(w) = mu_G (1 + a exp(-(w / w_s)^2)), a = 0.6, w_s = 3 rad/s (the example data's law),
+    recovered from the thread torque minus its pitch and viscous parts."""
+    for w in (0.5, 3.0, 6.0):
+        y = _bolt_eval(bolt_probes["stribeck_thread"], 0.3, w)
+        coulomb = y["thread_torque"] - y["preload"] * 1.5e-3 / (2 * math.pi) - 0.6 * w
+        mu = coulomb / (y["preload"] * 0.58 * 9.026e-3 * math.tanh(w / 0.1))
+        assert mu == pytest.approx(0.0923 * (1 + 0.6 * math.exp(-(w / 3.0) ** 2)), rel=1e-9), w
+
+
+def test_head_misalignment_tends_to_the_base_law_as_its_angle_vanishes(
+        manifest_fmus: Path, bolt_probes: dict) -> None:
+    fmu = manifest_fmus / "BoltedJoint.fmu"
+    for mis_phi, rel in ((0.0, 1e-15), (1e-9, 1e-6)):
+        probe = MEProbe(fmu, {"bolt.head_misalignment": True, "bolt.mis_phi": mis_phi})
+        try:
+            for phi in (0.01, 0.3):
+                assert _bolt_eval(probe, phi, 1.0)["preload"] == pytest.approx(
+                    _bolt_eval(bolt_probes[None], phi, 1.0)["preload"], rel=rel), (mis_phi, phi)
+        finally:
+            probe.close()
 
 
 def test_head_misalignment_softens_the_start_of_the_preload_rise(bolt_probes: dict) -> None:

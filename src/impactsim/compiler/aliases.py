@@ -10,13 +10,15 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .dae import Dae
+from .dae import STATE_SELECT_RANK, Dae
 
 
-def _priority(dae: Dae, name: str) -> tuple[int, int, int, int]:
-    """Higher = kept as representative: inputs, differentiated variables, short paths."""
+def _priority(dae: Dae, name: str) -> tuple[int, int, int, int, int]:
+    """Higher = kept as representative: inputs, stateSelect, differentiated variables, short
+    paths."""
     is_input = any(u.name == name for u in dae.inputs)
-    return (int(is_input), int(name in dae.der), -name.count("."), -len(name))
+    select = STATE_SELECT_RANK[dae.info[name].state_select] if name in dae.info else 2
+    return (int(is_input), select, int(name in dae.der), -name.count("."), -len(name))
 
 
 def eliminate_aliases(dae: Dae) -> int:

@@ -16,6 +16,9 @@ from .errors import CompilerError, ModelError
 from .expressions import Relations, Translator
 from .frontend import FlatModel, FlatVariable
 
+# stateSelect ordered from "never a state" to "always a state"
+STATE_SELECT_RANK = {"never": 0, "avoid": 1, "default": 2, "prefer": 3, "always": 4}
+
 
 @dataclass
 class Parameter:

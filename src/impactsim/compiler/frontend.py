@@ -77,6 +77,7 @@ class FlatVariable:
     nominal: Any = None
     unit: str | None = None
     description: str = ""
+    state_select: str = "default"  # never, avoid, default, prefer, always
 
     @property
     def variability(self) -> str:
@@ -135,8 +136,11 @@ def flatten(library_root: Path, model_name: str) -> FlatModel:
         raise CompilerError(f"flattening {model_name} gave {len(flat_tree.classes)} classes")
     cls = next(iter(flat_tree.classes.values()))
     variables: dict[str, FlatVariable] = {}
+    state_select = _state_selects(lib, model_name, library_root)
     for sym in cls.symbols.values():
         type_name = sym.type.name if isinstance(sym.type, ast.ComponentRef) else str(sym.type)
+        if type_name == "StateSelect" and "parameter" in sym.prefixes:
+            continue  # structural: resolved into the state_select of the variables using it
         if type_name not in ("Real", "Integer", "Boolean"):
             raise CompilerError(f"{model_name}: variable {sym.name} has unsupported type {type_name}")
         dims = sym.dimensions
@@ -155,6 +159,7 @@ def flatten(library_root: Path, model_name: str) -> FlatModel:
             nominal=_primary(sym.nominal),
             unit=_primary(sym.unit),
             description=(sym.comment or "").strip(),
+            state_select=state_select.get(sym.name, "default"),
         )
     equations: list[tuple[Any, Any]] = []
     for eq in cls.equations:
@@ -173,6 +178,45 @@ def flatten(library_root: Path, model_name: str) -> FlatModel:
         equations=equations,
         source_files=sorted(library_root.rglob("*.mo")),
     )
+
+
+_STATE_SELECT = ("never", "avoid", "default", "prefer", "always")
+
+
+def _state_selects(lib: ast.Tree, model_name: str, library_root: Path) -> dict[str, str]:
+    """stateSelect of every variable that sets one, as a literal name.
+
+    pymoca's flat ast.Tree drops the attribute (Symbol.ATTRIBUTES lacks it), its flat instance
+    tree keeps it: either the enumeration literal or a reference to a StateSelect parameter
+    (`Real phi(stateSelect = stateSelect)`), followed here to the literal it is bound to. Only
+    libraries that mention stateSelect pay for the second flattening.
+    """
+    if not any("stateSelect" in f.read_text(encoding="utf-8") for f in library_root.rglob("*.mo")):
+        return {}
+    try:
+        flat = tree.flatten_class(lib, model_name, expand_connect=False)
+    except Exception as e:
+        raise CompilerError(f"cannot flatten {model_name}: {type(e).__name__}: {e}") from e
+    out: dict[str, str] = {}
+    for name, sym in flat.symbols.items():
+        ref = getattr(sym, "stateSelect", None)
+        if ref is None:
+            continue
+        for _ in range(len(flat.symbols) + 1):
+            text = str(getattr(ref, "name", ref))
+            literal = text.rsplit(".", 1)[-1]
+            if text.startswith("StateSelect.") and literal in _STATE_SELECT:
+                out[name] = literal
+                break
+            bound = flat.symbols.get(text)
+            if bound is None or getattr(bound, "value", None) is None:
+                raise CompilerError(f"{model_name}: stateSelect of {name} is '{text}', expected "
+                                    f"StateSelect.{{{', '.join(_STATE_SELECT)}}} or a StateSelect "
+                                    "parameter bound to one")
+            ref = bound.value
+        else:
+            raise CompilerError(f"{model_name}: stateSelect of {name} is bound in a cycle")
+    return out
 
 
 def _class_description(lib: ast.Tree, model_name: str) -> str:

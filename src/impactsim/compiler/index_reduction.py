@@ -141,8 +141,15 @@ def pantelides(st: Structure, dae: Dae, max_passes: int = 10) -> None:
 
 
 def select_dummy_derivatives(st: Structure, params: dict[str, float] | None = None,
-                             rng_seed: int = 1) -> set[int]:
+                             rng_seed: int = 1,
+                             state_select: dict[str, int] | None = None) -> set[int]:
     """Choose dummy derivatives level by level with a numerically nonsingular Jacobian.
+
+    `state_select` ranks variables by their Modelica stateSelect (STATE_SELECT_RANK): the
+    derivatives of low-ranked (never/avoid) variables are tried first as dummies, those of
+    prefer/always last, so a preferred variable stays a state whenever the constraints allow.
+    It outranks the heuristics below: it is the modeller's statement of which coordinates are
+    numerically good (e.g. the deflection of a stiff spring rather than two absolute angles).
 
     The Jacobian is evaluated at the parameters' default values (variables at random values):
     a pivot like `if use_effect then 1 else 0` is singular for the default `use_effect = false`
@@ -150,6 +157,7 @@ def select_dummy_derivatives(st: Structure, params: dict[str, float] | None = No
     the choice stays valid when such a parameter is changed in the FMU.
     """
     params = params or {}
+    rank = state_select or {}
     dummies: set[int] = set()
     g = [i for i in range(len(st.eqs)) if st.eq_deriv[i] < 0 and st.eq_order[i] >= 1]
     cand = sorted({j for i in g for j in st.incidence[i] if st.deriv[j] < 0 and st.order[j] >= 1})
@@ -161,8 +169,8 @@ def select_dummy_derivatives(st: Structure, params: dict[str, float] | None = No
             return bool(ca.jacobian(rows, st.syms[j]).is_constant())
 
         # prefer constant pivots, then derivatives of variables the source did not differentiate
-        cand.sort(key=lambda j: (not constant_pivots(j), st.source_state[st.base[j]],
-                                 -len(st.names[j])))
+        cand.sort(key=lambda j: (rank.get(st.names[st.base[j]], 2), not constant_pivots(j),
+                                 st.source_state[st.base[j]], -len(st.names[j])))
         jac = ca.jacobian(rows, ca.vertcat(*[st.syms[j] for j in cand]))
         syms = ca.symvar(jac)
         if syms:  # structural zeros stay zero, generic values of variables are nonsingular

@@ -15,8 +15,10 @@ import casadi as ca
 
 from .aliases import eliminate_aliases
 from .blt import blt, check_matching, match
-from .dae import Dae
+from .dae import STATE_SELECT_RANK, Dae
+from .errors import ModelError
 from .index_reduction import Structure, build_structure, pantelides, select_dummy_derivatives
+from .initial import state_starts
 
 
 @dataclass
@@ -51,8 +53,10 @@ def to_ode(dae: Dae) -> Ode:
                           [_vec([q.expr for q in dae.calculated])])(list(p_defaults.values()))
         p_defaults.update(zip([q.name for q in dae.calculated],
                               [float(v) for v in ca.DM(pc0).full().ravel()]))
-    dummies = select_dummy_derivatives(st, p_defaults)
+    rank = {n: STATE_SELECT_RANK[dae.info[n].state_select] for n in dae.variables}
+    dummies = select_dummy_derivatives(st, p_defaults, state_select=rank)
     state_idx = [j for j in range(len(st.syms)) if st.deriv[j] >= 0 and st.deriv[j] not in dummies]
+    _check_state_select(dae, st, state_idx)
     unknown_idx = [j for j in range(len(st.syms)) if j not in set(state_idx)]
     pos = {j: k for k, j in enumerate(unknown_idx)}
     incidence = [[pos[j] for j in inc if j in pos] for inc in st.incidence]
@@ -114,15 +118,28 @@ def to_ode(dae: Dae) -> Ode:
 
     calc = ca.Function("mdl_calc_params", [_vec(p)],
                        [_vec([q.expr for q in dae.calculated])], ["p"], ["pc"])
-    starts = []
-    for j in state_idx:
-        name = st.names[j]
-        s = dae.variables[name].start if name in dae.variables else None
-        starts.append(s if s is not None else ca.SX(0))
+    newton_syms = [vs[k] for vs, _, _ in values.newton for k in range(vs.shape[0])]
+    starts = state_starts(dae, state_names, x, value, u + m + newton_syms, p_defaults)
     start = ca.Function("mdl_start", [t, _vec(p), _vec(pc)], [_vec(starts)],
                         ["t", "p", "pc"], ["x0"])
     return Ode(dae, state_names, x, [f"der({n})" for n in state_names], outputs, locals_, f, jvp,
                calc, start, len(blocks), n_nonlinear, n_aliases, dependencies)
+
+
+def _check_state_select(dae: Dae, st: Structure, state_idx: list[int]) -> None:
+    """stateSelect = always / never are requirements, not hints: say when they cannot hold."""
+    states = {st.names[j] for j in state_idx}
+    for name in dae.variables:
+        select = dae.info[name].state_select
+        if select == "always" and name not in states:
+            why = ("its derivative is fixed by constraints on other states" if name in dae.der
+                   else f"der({name}) appears in no equation")
+            raise ModelError(f"{dae.name}: {name} has stateSelect = StateSelect.always but cannot "
+                             f"be a state: {why} (states: {sorted(states)})")
+        if select == "never" and name in states:
+            raise ModelError(f"{dae.name}: {name} has stateSelect = StateSelect.never but must be "
+                             f"a state: no other variable can take its place (states: "
+                             f"{sorted(states)})")
 
 
 class _Values:

@@ -144,14 +144,88 @@ package CompilerTests "Small models exercising one compiler feature each"
     a.tau = d * der(a.phi);
   end GroundDamper;
 
-  model OneSidedContact "Motor torque, inertia, spring, inertia hitting a third inertia"
+  model RelativeSpringDamper "Spring-damper whose deflection and its speed are the preferred
+    states (MSL Rotational.Interfaces.PartialCompliantWithRelativeStates)"
+    parameter Real c(unit = "N.m/rad") = 1e3 "stiffness";
+    parameter Real d(unit = "N.m.s/rad") = 1 "damping";
+    parameter StateSelect stateSelect = StateSelect.prefer "priority of phi_rel and w_rel as states";
+    Flange a "left flange";
+    Flange b "right flange";
+    Real phi_rel(unit = "rad", stateSelect = stateSelect, nominal = 1e-3) "deflection";
+    Real w_rel(unit = "rad/s", stateSelect = stateSelect) "deflection speed";
+    Real a_rel(unit = "rad/s2") "deflection acceleration";
+    Real tau(unit = "N.m") "transmitted torque";
+  equation
+    phi_rel = b.phi - a.phi;
+    w_rel = der(phi_rel);
+    a_rel = der(w_rel);
+    tau = c * phi_rel + d * w_rel;
+    b.tau = tau;
+    a.tau = -tau;
+  end RelativeSpringDamper;
+
+  model RelativeContact "One-sided Kelvin-Voigt contact with penetration and its speed as the
+    preferred states (MSL ElastoBacklash style)"
+    parameter Real k(unit = "N.m/rad") = 1e5 "contact stiffness";
+    parameter Real d(unit = "N.m.s/rad") = 0.5 "contact damping";
+    parameter StateSelect stateSelect = StateSelect.prefer "priority of delta and w_rel as states";
+    Flange a "hitting flange";
+    Flange b "hit flange";
+    Real delta(unit = "rad", stateSelect = stateSelect, nominal = 1e-4)
+      "penetration of a into b (negative: gap)";
+    Real w_rel(unit = "rad/s", stateSelect = stateSelect) "penetration speed";
+    Real a_rel(unit = "rad/s2") "penetration acceleration";
+    Real tau(unit = "N.m") "contact torque on b";
+  equation
+    delta = a.phi - b.phi;
+    w_rel = der(delta);
+    a_rel = der(w_rel);
+    tau = if delta > 0 then k * delta + d * w_rel else 0;
+    b.tau = -tau;
+    a.tau = tau;
+  end RelativeContact;
+
+  model TwoInertiaSpring "Two inertias on a spring whose deflection is the preferred state"
+    parameter StateSelect select = StateSelect.prefer "stateSelect of the spring's deflection";
+    input Real tau(unit = "N.m", start = 1) "applied torque";
+    TorqueSource src;
+    Inertia i1(J = 2);
+    RelativeSpringDamper spring(c = 100, d = 3, stateSelect = select);
+    Inertia i2(J = 0.5, phi0 = 0.1);
+  equation
+    src.tau_in = tau;
+    connect(src.b, i1.a);
+    connect(i1.b, spring.a);
+    connect(spring.b, i2.a);
+  end TwoInertiaSpring;
+
+  model TwoInertiaSpringAlways "TwoInertiaSpring with the deflection required as a state"
+    extends TwoInertiaSpring(select = StateSelect.always);
+  end TwoInertiaSpringAlways;
+
+  model TwoInertiaSpringAvoid "TwoInertiaSpring with the deflection avoided as a state"
+    extends TwoInertiaSpring(select = StateSelect.avoid);
+  end TwoInertiaSpringAvoid;
+
+  model AlwaysUnreachable "stateSelect = always on a variable no derivative of which is needed"
+    Real y(start = 0, fixed = true) "the only state";
+    Real x(stateSelect = StateSelect.always) "asked to be a state";
+  equation
+    der(y) = 1;
+    x = 2 * y;
+  end AlwaysUnreachable;
+
+  model OneSidedContact "Motor torque, inertia, spring, inertia hitting a third inertia; the
+    spring deflection and the contact penetration (with their speeds) are the states, so the
+    solver's relative tolerance applies to them rather than to ~0.3 rad absolute angles"
     parameter Real tau_m(unit = "N.m") = 2 "motor torque";
+    parameter StateSelect select = StateSelect.prefer "stateSelect of the relative coordinates";
     output Real contact_tau(unit = "N.m") "contact torque";
     output Real w3(unit = "rad/s") "speed of the hit inertia";
     Inertia i1(J = 1e-3);
-    SpringDamper spring(c = 50, d = 0);
+    RelativeSpringDamper spring(c = 50, d = 0, stateSelect = select);
     Inertia i2(J = 1e-4);
-    Contact contact(k = 1e5, d = 0.5);
+    RelativeContact contact(k = 1e5, d = 0.5, stateSelect = select);
     Inertia i3(J = 2e-4, phi0 = 0.05);
     GroundDamper ground(d = 0.02);
     TorqueSource motor;
@@ -166,6 +240,10 @@ package CompilerTests "Small models exercising one compiler feature each"
     contact_tau = contact.tau;
     w3 = i3.w;
   end OneSidedContact;
+  model OneSidedContactAbsolute "OneSidedContact integrated in absolute angles and speeds"
+    extends OneSidedContact(select = StateSelect.default);
+  end OneSidedContactAbsolute;
+
   model ParameterSwitch "der() of a variable selected by a Boolean parameter"
     parameter Boolean use_h = false "switch the housing angle on";
     Real phi_h(start = 0, fixed = true) "housing angle";
