@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+from impactsim.diagnosis.base_calibration import BaseCalibrator
 from impactsim.diagnosis.effects import EFFECTS
 from impactsim.diagnosis.generator import generate_case
 from impactsim.diagnosis.run import diagnose
@@ -31,6 +32,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration-scale", type=float, default=1.0)
     p.add_argument("--max-evaluations", type=int, default=6)
     p.add_argument("--boot", type=int, default=200)
+    p.add_argument("--no-calibrate", action="store_true", help="FMU defaults as the base")
+    p.add_argument("--calibration-evaluations", type=int, default=3)
     p.add_argument("--work", type=Path, default=HERE.parent / "results" / "bench_diagnosis")
     p.add_argument("--out", type=Path, default=HERE / "results" / "diagnosis.json")
     a = p.parse_args(argv)
@@ -46,18 +49,21 @@ def main(argv: list[str] | None = None) -> int:
                           duration_scale=a.duration_scale)
         t_gen = time.perf_counter() - t0
         if not (out / "diagnosis.json").exists():
-            diagnose(case, out, effects=cands, max_evaluations=a.max_evaluations, n_boot=a.boot)
+            cal = None if a.no_calibrate else BaseCalibrator(max_nfev=a.calibration_evaluations)
+            diagnose(case, out, effects=cands, max_evaluations=a.max_evaluations, n_boot=a.boot,
+                     calibrator=cal)
         t_diag = time.perf_counter() - t0 - t_gen
         d = json.loads((out / "diagnosis.json").read_text())
         rank = {r["effect"]: r for r in d["ranking"]}
         rows.append({"truth": truth, "verdict": d["verdict"], "correct": d["verdict"] == truth,
                      "truth_reduction": rank.get(truth, {}).get("reduction"),
                      "ranking": [r["effect"] for r in d["ranking"]],
-                     "gap": d["baseline"]["gap"], "generate_s": t_gen, "diagnose_s": t_diag,
+                     "gap": d["baseline"]["gap"], "base_parameters": d["baseline"]["parameters"],
+                     "generate_s": t_gen, "diagnose_s": t_diag,
                      "missing": d["missing"]})
         print(f"{truth:>24s} -> {d['verdict']:<24s} ({t_diag:.0f} s)", flush=True)
     result = {"truths": truths, "candidates": cands, "duration_scale": a.duration_scale,
-              "max_evaluations": a.max_evaluations, "cases": rows,
+              "max_evaluations": a.max_evaluations, "calibrated_base": not a.no_calibrate, "cases": rows,
               "confusion": {r["truth"]: r["verdict"] for r in rows},
               "correct": sum(r["correct"] for r in rows), "n": len(rows)}
     a.out.parent.mkdir(parents=True, exist_ok=True)

@@ -16,6 +16,10 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--reference", help="compare against another measured case instead of simulating "
                    "(localisation only)")
     p.add_argument("--no-fit", action="store_true", help="locate the gap only, do not fit candidates")
+    p.add_argument("--no-calibrate", action="store_true",
+                   help="do not fit the base model on the calibrate bundles (FMU defaults are the base)")
+    p.add_argument("--calibration-evaluations", type=int, default=3,
+                   help="least-squares evaluations per base-calibration step")
     p.add_argument("--effects", help=f"comma-separated subset of {','.join(EFFECTS)}")
     p.add_argument("--max-evaluations", type=int, default=6, help="simulations per candidate fit")
     p.add_argument("--boot", type=int, default=200, help="bootstrap replicates of the significance rule")
@@ -24,6 +28,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 
 
 def _diagnose(args: argparse.Namespace) -> int:
+    from .base_calibration import BaseCalibrator
     from .report import ReportError
     from .run import diagnose
 
@@ -36,6 +41,8 @@ def _diagnose(args: argparse.Namespace) -> int:
         o = diagnose(Path(args.case), Path(args.out),
                      reference=Path(args.reference) if args.reference else None, fit=not args.no_fit,
                      effects=effects, max_evaluations=args.max_evaluations,
+                     calibrator=None if args.no_calibrate else BaseCalibrator(
+                         max_nfev=args.calibration_evaluations, progress=not args.no_progress),
                      n_boot=args.boot, progress=not args.no_progress)
     except (ReportError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)

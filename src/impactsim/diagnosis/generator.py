@@ -80,7 +80,9 @@ def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, flo
     out = Path(out)
     if effect is not None and effect not in EFFECTS:
         raise ValueError(f"unknown effect {effect!r}; expected one of {sorted(EFFECTS)} or None")
-    params: dict[str, float] = {}
+    # `parameters` without an effect: a control case whose base parameters differ from the FMU
+    # defaults (what a base calibration must recover)
+    params: dict[str, float] = dict(parameters or {})
     if effect is not None:
         # magnitudes drawn around the models' defaults (0.6-1.4x, inside the fit bounds), so a
         # diagnosis that starts its fit at the defaults still has to find them

@@ -42,7 +42,8 @@ def _num(x: Any) -> float | None:
 
 def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mapping[str, float],
                    gaps: Mapping[str, float], localization: pd.DataFrame, ranking: pd.DataFrame | None,
-                   verdict: str, rule: str, missing: Sequence[str] = ()) -> dict[str, Any]:
+                   verdict: str, rule: str, missing: Sequence[str] = (),
+                   calibration: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The `impact-diagnosis/1` document. Besides the spec's fields it carries
     `significance_rule`, `gap_definition`, `status` ("complete"/"partial") and `missing`
     (what could not be done), so a partial report says what is missing."""
@@ -64,6 +65,10 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
         "status": "partial" if missing else "complete",
         "missing": list(missing),
     }
+    if calibration:
+        # beyond the spec: what the base calibration kept and how far it moved its targets
+        doc["baseline"]["calibration"] = json.loads(json.dumps(calibration, default=float),
+                                                    parse_constant=lambda c: None)
     if ranking is not None:
         for r in ranking.itertuples():
             doc["ranking"].append({

@@ -25,9 +25,11 @@ from .segmentation import Segmentation
 from .simulation import BundleRun, FmuSimulator, SimulationError
 
 SimulatorFactory = Callable[[Case], Callable]
-# (case, simulate) -> fitted base parameters; the calibration issue's machinery plugs in here and
-# must only use the case's calibrate bundles
-Calibrator = Callable[[Case, Callable], Mapping[str, float]]
+# (case, simulate) -> fitted base parameters (a mapping, or an object with .parameters,
+# .calibrated_on, .kept, .targets, .before, .after, .notes such as calibration.bundles'
+# BundleCalibration); it must only use the case's calibrate bundles. The default of
+# `impactsim diagnose` is base_calibration.BaseCalibrator.
+Calibrator = Callable[[Case, Callable], object]
 
 
 def noise_levels(case: Case) -> dict[str, dict[str, float]]:
@@ -95,6 +97,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     simulate = None
     base_label = "base"
     base_params: dict[str, float] = {}
+    calibrated_on: list[str] = []
+    calibration: dict = {}
     if reference is not None:
         ref = read_case(reference, errors="collect")
         for name, b in ref.bundles.items():
@@ -109,12 +113,18 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     else:
         simulate = simulator_factory(case)
         if calibrator is None:
-            missing.append("base model not re-calibrated on the calibrate bundles (the calibration issue's "
-                           "machinery is not wired into the diagnosis yet): FMU default parameters are "
-                           "the base")
+            missing.append("base model not re-calibrated on the calibrate bundles (no calibrator, e.g. "
+                           "--no-calibrate): FMU default parameters are the base")
         else:
             try:
-                base_params = dict(calibrator(case, simulate))
+                cal = calibrator(case, simulate)
+                # a plain mapping, or a calibration result that says what it used and kept
+                base_params = dict(getattr(cal, "parameters", cal))
+                calibrated_on = list(getattr(cal, "calibrated_on", case.calibrate))
+                if hasattr(cal, "kept"):
+                    calibration = {"kept": list(cal.kept), "targets": cal.targets,
+                                   "features_before": cal.before, "features_after": cal.after,
+                                   "simulated_runs": cal.simulated_runs, "notes": list(cal.notes)}
             except Exception as e:  # noqa: BLE001 - any calibration failure ends in a partial report
                 missing.append(f"base calibration failed ({type(e).__name__}: {e}): FMU defaults used")
         try:
@@ -169,7 +179,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
         missing.append("candidate effects not fitted (--no-fit)")
     return _finish(out_dir, case.name, case, measured, msegs, loc, ranking, verdict, missing,
                    {base_label: bsegs, **({verdict: csegs[verdict]} if verdict in csegs else {})},
-                   gaps=gaps, cand_tables=cand_tables, base_params=base_params)
+                   gaps=gaps, cand_tables=cand_tables, base_params=base_params,
+                   calibrated_on=calibrated_on, calibration=calibration)
 
 
 def _parallel(fn: Callable, items: list[str], workers: int, progress: bool) -> list:
@@ -197,8 +208,9 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
             verdict: str, missing: list[str], simsegs: Mapping[str, Mapping[str, Segmentation]],
             *, gaps: Mapping[str, float] | None = None,
             cand_tables: Mapping[str, pd.DataFrame] | None = None,
-            base_params: Mapping[str, float] | None = None) -> Outcome:
-    doc = report.build_document(name, calibrated_on=case.calibrate if case and base_params else [],
+            base_params: Mapping[str, float] | None = None, calibrated_on: list[str] | None = None,
+            calibration: Mapping | None = None) -> Outcome:
+    doc = report.build_document(name, calibrated_on=calibrated_on or [], calibration=calibration,
                                 parameters=dict(base_params or {}),
                                 gaps=gaps or {}, localization=loc, ranking=ranking, verdict=verdict,
                                 rule=RULE.format(alpha=0.05, min_reduction=0.2), missing=missing)
@@ -218,6 +230,9 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
                      "the cycle (re-acceleration, jump-over, spring relaxation are not separable in the "
                      "measured torque), cycle = whole-cycle features, tightening = preload-curve "
                      f"features.</p><p>Significance: {html.escape(doc['significance_rule'])}.</p>"))
+    if calibration:
+        sections.append(("Base calibration", _calibration_html(doc["baseline"]["calibrated_on"],
+                                                               base_params or {}, calibration)))
     if gaps:
         sections.append(("Gap of the base model", report._table(pd.DataFrame(
             [(k, v) for k, v in gaps.items()], columns=["bundle set", "gap"]))))
@@ -270,3 +285,15 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
         tmp.replace(out_dir / "localisation.csv")
     hpath = report.write_html(out_dir / "report.html", doc, sections=sections, figures=figs)
     return Outcome(doc, jpath, hpath, missing)
+
+
+def _calibration_html(on: list[str], params: Mapping[str, float], cal: Mapping) -> str:
+    rows = [(t["name"], t["value"], t["sigma"], cal["features_before"].get(t["name"], float("nan")),
+             cal["features_after"].get(t["name"], float("nan"))) for t in cal["targets"]]
+    notes = "".join(f"<li>{html.escape(n)}</li>" for n in cal["notes"])
+    return (f"<p>Fitted on {html.escape(', '.join(on))} only ({cal['simulated_runs']} simulations): "
+            + html.escape(", ".join(f"{k} = {v:.4g}" for k, v in params.items()) or "nothing")
+            + ". Not determined by the targets, kept at the model's values: "
+            + html.escape(", ".join(cal["kept"]) or "none") + ".</p>"
+            + report._table(pd.DataFrame(rows, columns=["target", "measured", "sigma", "before", "after"]))
+            + (f"<ul>{notes}</ul>" if notes else ""))

@@ -1,0 +1,53 @@
+"""The reduced diagnosis benchmark (issue 6: "a few effects + the control, short bundles"): cases
+generated with the project's own FMUs, one with the anvil torsion mode withheld and the control,
+each diagnosed blind (calibrated base, three candidates, small budgets) on the bar bundles. The
+full benchmark (all eight effects, full-length bundles) is benchmarks/bench_diagnosis.py."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from impactsim.diagnosis.base_calibration import BaseCalibrator
+from impactsim.diagnosis.generator import generate_case
+from impactsim.diagnosis.run import diagnose
+
+BUNDLES = ["hb_medium", "hb_fast", "hb_slow"]  # calibrate, diagnose, holdout of the standard split
+CANDIDATES = ["anvil_torsion_mode", "battery_sag", "socket_backlash"]
+SEEDS = {"anvil_torsion_mode": 11, "none": 12}
+
+
+@pytest.fixture(scope="session")
+def bench_case(tmp_path_factory: pytest.TempPathFactory) -> Callable[[str], Path]:
+    made: dict[str, Path] = {}
+
+    def make(truth: str) -> Path:
+        if truth not in made:
+            root = tmp_path_factory.mktemp("bench_cases")
+            made[truth] = generate_case(root / f"case_{truth}", None if truth == "none" else truth,
+                                        seed=SEEDS[truth], duration_scale=0.4, bundles=BUNDLES)
+        return made[truth]
+    return make
+
+
+def _diagnose(case: Path, out: Path) -> dict:
+    o = diagnose(case, out, calibrator=BaseCalibrator(workers=2), effects=CANDIDATES, max_evaluations=4,
+                 n_boot=100, progress=False, workers=2)
+    return json.loads(o.json_path.read_text())
+
+
+def test_withheld_anvil_torsion_mode_is_found(bench_case: Callable[[str], Path], tmp_path: Path) -> None:
+    d = _diagnose(bench_case("anvil_torsion_mode"), tmp_path / "out")
+    assert d["verdict"] == "anvil_torsion_mode", d["ranking"]
+    top = d["ranking"][0]
+    assert top["reduction"] >= 0.5
+    assert d["baseline"]["calibrated_on"] == ["hb_medium"] and d["baseline"]["parameters"]
+
+
+def test_control_gets_verdict_none(bench_case: Callable[[str], Path], tmp_path: Path) -> None:
+    d = _diagnose(bench_case("none"), tmp_path / "out")
+    assert d["verdict"] == "none", d["ranking"]
+    assert len(d["ranking"]) == len(CANDIDATES)
