@@ -182,7 +182,8 @@ def _certificate(spec: Any, result: Any, signal: str, method: str, t_min: float,
     from .master import certify
 
     if progress:  # the certificate's re-run has no progress bar of its own
-        what = "strong-coupling reference" if method == "reference" else "step-doubling re-run"
+        what = ("strong-coupling reference" if method == "reference" else
+                "re-run at rtol/10" if spec.algorithm == "adaptive" else "step-doubling re-run")
         print(f"coupling-error certificate: {what} ...", file=sys.stderr, flush=True)
     cert = certify(spec, result, signal, method=method, threshold=PULSE_THRESHOLD,
                    separation=PULSE_MERGE_GAP)
