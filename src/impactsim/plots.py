@@ -17,6 +17,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
+from .atomic import save_figure, write_text  # noqa: E402
 from .states import STATES  # noqa: E402
 
 COLORS = {"1": "#a6cee3", "2": "#1f78b4", "3a": "#fdbf6f", "3b": "#ff7f00", "3c": "#e31a1c",
@@ -68,14 +69,6 @@ def zoom_window(t: np.ndarray, labels: pd.DataFrame, n_cycles: int = 3) -> tuple
     return float(t[sel][0]), float(t[sel][-1])
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
-
-
 def plot_torque(path: Path, df: pd.DataFrame, signals: Mapping[str, str], labels: pd.DataFrame,
                 pulses: pd.DataFrame | None = None) -> Path:
     """Measured (and jaw contact) torque with states shaded: overview and a zoom."""
@@ -105,7 +98,7 @@ def plot_torque(path: Path, df: pd.DataFrame, signals: Mapping[str, str], labels
     ax1.set_xlabel("time [s]")
     _legend(fig, st)
     fig.tight_layout(rect=(0, 0.06, 1, 1))
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=110)
 
 
 def plot_hammer(path: Path, df: pd.DataFrame, signals: Mapping[str, str], labels: pd.DataFrame,
@@ -149,7 +142,7 @@ def plot_hammer(path: Path, df: pd.DataFrame, signals: Mapping[str, str], labels
     axes[0, 1].set_title("zoom on a few impact cycles")
     _legend(fig, st)
     fig.tight_layout(rect=(0, 0.06, 1, 1))
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=110)
 
 
 def plot_joint(path: Path, df: pd.DataFrame, signals: Mapping[str, str],
@@ -176,7 +169,7 @@ def plot_joint(path: Path, df: pd.DataFrame, signals: Mapping[str, str],
     for ax in (ax0, ax1):
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=110)
 
 
 def write_report(path: Path, title: str, summary: str, images: Sequence[str],
@@ -190,7 +183,4 @@ def write_report(path: Path, title: str, summary: str, images: Sequence[str],
             f"text-align:right}}</style></head><body><h1>{html.escape(title)}</h1>"
             f"<pre>{html.escape(summary)}</pre>{figs}<h2>C&amp;C² states per impact cycle "
             f"[s]</h2>{table}</body></html>\n")
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(page, encoding="utf-8")
-    tmp.replace(path)
-    return path
+    return write_text(path, page)

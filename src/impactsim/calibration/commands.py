@@ -7,9 +7,10 @@ import json
 import sys
 from pathlib import Path
 
+from ..atomic import write_text
 from .config import ConfigError, load_config
 from .engine import REPO, EngineError
-from .execution import CheckpointError, Runner, _atomic_write, _json_safe
+from .execution import CheckpointError, Runner, _json_safe
 from .reference import ReferenceError, bundle_targets, table1_targets
 from .steps import calibrate, signature
 
@@ -69,7 +70,7 @@ def _calibrate(args: argparse.Namespace) -> int:
                 signature=signature(cfg, targets, speed), resume=args.resume) as runner:
         res = calibrate(cfg, targets, speed, runner)
     path = args.out / f"calibration_{speed}.json"
-    _atomic_write(path, json.dumps(_json_safe(res.as_dict()), indent=2))
+    write_text(path, json.dumps(_json_safe(res.as_dict()), indent=2))
     for s in res.steps:
         print(f"[{s.name}] fitted {s.fitted or '-'}; not determined by the data: {s.kept or '-'}"
               + (f" ({s.note})" if s.note else ""))

@@ -12,8 +12,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import tempfile
 import time
 import traceback
 from collections.abc import Callable
@@ -24,6 +22,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from ..atomic import write_text
 from .engine import Engine
 from .features import main_impacts
 
@@ -76,14 +75,6 @@ def evaluate_task(engine: Engine, task: Task, retries: int = 1) -> Evaluation:
         except Exception as e:  # any crash of the FMU or the feature code is recorded
             err = f"{type(e).__name__}: {e}\n{traceback.format_exc(limit=3)}"
     return Evaluation(ok=False, error=err, attempts=retries + 1)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
 
 
 def _json_safe(x: Any) -> Any:
@@ -159,7 +150,7 @@ class Runner:
             return
         data = {"format": CHECKPOINT_FORMAT, "signature": self.signature, "batches": self.batches,
                 "evaluations": {k: _json_safe(asdict(v)) for k, v in self.cache.items()}}
-        _atomic_write(self.checkpoint, json.dumps(data))
+        write_text(self.checkpoint, json.dumps(data))
 
     def _ensure_client(self) -> Any:
         if self._client is not None or self.scheduler == "sync":

@@ -15,9 +15,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..atomic import save_figure, write_text  # noqa: E402
 from .config import CalibrationConfig  # noqa: E402
 from .engine import REPO, FmuEngine  # noqa: E402
-from .execution import Runner, _atomic_write, _json_safe  # noqa: E402
+from .execution import Runner, _json_safe  # noqa: E402
 from .features import main_impacts  # noqa: E402
 from .reference import SPEEDS, Table1, load_table1, table1_targets  # noqa: E402
 from .scatter import DRAW, fmu_params_for_seed, monte_carlo  # noqa: E402
@@ -27,13 +28,6 @@ from .steps import calibrate, signature  # noqa: E402
 FLOORS = {"medium": {"mean": 0.02, "std": 0.15}, "slow": {"mean": 0.05, "std": 0.25},
           "fast": {"mean": 0.05, "std": 0.25}}
 OUT = REPO / "results" / "validation"
-
-
-def _save_png(fig: Any, path: Path) -> None:
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
 
 
 def compare(speed: str, peaks: np.ndarray, table: Table1) -> dict[str, Any]:
@@ -62,7 +56,7 @@ def plot_speed(speed: str, peaks: np.ndarray, cmp: dict[str, Any], path: Path) -
     ax.set_title(f"Hopkinson bar, {speed}: calibrated on medium only")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    _save_png(fig, path)
+    save_figure(fig, path, dpi=110)
 
 
 def bolted_joint(values: dict[str, float], out: Path, duration: float = 0.8) -> dict[str, Any]:
@@ -106,13 +100,13 @@ def bolted_joint(values: dict[str, float], out: Path, duration: float = 0.8) -> 
     a2.legend()
     fig.suptitle("Bolted joint (M10 8.8, mu_G 0.0923), medium, calibrated tool")
     fig.tight_layout()
-    _save_png(fig, out / "bolted_joint_medium.png")
+    save_figure(fig, out / "bolted_joint_medium.png", dpi=110)
     data = {"t_25kN_s": t25, "paper": "time to 25 kN nearly the same in simulation and experiment "
             "(Fig. 17); experiment's thread-torque maxima rise smoothly to a steady level, the model's "
             "are constantly high (Fig. 18)", "n_impacts": int(len(pulses)),
             "thread_torque_maxima": maxima, "maxima_trend": trend, "final_preload_N": float(F[-1]),
             "parameters": params}
-    _atomic_write(out / "bolted_joint_medium.json", json.dumps(_json_safe(data), indent=2))
+    write_text(out / "bolted_joint_medium.json", json.dumps(_json_safe(data), indent=2))
     return data
 
 
@@ -127,7 +121,7 @@ def validate(cfg: CalibrationConfig, *, out: Path = OUT, scheduler: str = "local
     with Runner(engine, checkpoint=out / "checkpoint.json", scheduler=scheduler, workers=workers,
                 progress=progress, signature=sig, resume=resume) as runner:
         cal = calibrate(cfg, targets, "medium", runner)
-        _atomic_write(out / "calibration_medium.json", json.dumps(_json_safe(cal.as_dict()), indent=2))
+        write_text(out / "calibration_medium.json", json.dumps(_json_safe(cal.as_dict()), indent=2))
         summary: dict[str, Any] = {"calibrated_on": "medium", "values": cal.values, "speeds": {}}
         for speed in SPEEDS:
             peaks, feats, evals = monte_carlo(runner, cal.values, speed, cfg.runs.duration,
@@ -137,12 +131,12 @@ def validate(cfg: CalibrationConfig, *, out: Path = OUT, scheduler: str = "local
             cmp.update(state_features=feats, failed_runs=sum(not e.ok for e in evals),
                        runs=len(evals), values=cal.values,
                        scatter={k: v for k, v in cal.values.items() if k.startswith(DRAW)})
-            _atomic_write(out / f"{speed}.json", json.dumps(_json_safe(cmp), indent=2))
+            write_text(out / f"{speed}.json", json.dumps(_json_safe(cmp), indent=2))
             plot_speed(speed, peaks, cmp, out / f"{speed}.png")
             summary["speeds"][speed] = cmp
     if bolted:
         summary["bolted_joint"] = bolted_joint({**cfg.engine.fixed, **cal.values}, out)
-    _atomic_write(out / "summary.json", json.dumps(_json_safe(summary), indent=2))
+    write_text(out / "summary.json", json.dumps(_json_safe(summary), indent=2))
     return summary
 
 

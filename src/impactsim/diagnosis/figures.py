@@ -12,19 +12,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from ..atomic import save_figure  # noqa: E402
 from .segmentation import Segmentation  # noqa: E402
 
 STATE_COLOURS = {"3a": "#f4a582", "3b": "#fddbc7", "3c": "#d6604d", "4": "#92c5de", "5": "#f7f7f7",
                  "run-down": "#e0e0e0"}
-
-
-def _save(fig: plt.Figure, path: Path) -> Path:
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=80)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
 
 
 def signals_figure(path: Path, measured: Mapping[str, Segmentation],
@@ -53,7 +45,7 @@ def signals_figure(path: Path, measured: Mapping[str, Segmentation],
         ax.set_xlim(-1, window_s * 1e3)
     axes[0, 0].legend(loc="upper right", fontsize=8)
     axes[-1, 0].set_xlabel("time from a main impact [ms] (shaded: measured 3a/3b/3c impact, 4 abatement)")
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=80)
 
 
 def _anchor(seg: Segmentation) -> float:
@@ -85,7 +77,7 @@ def z_by_state_figure(path: Path, tables: Mapping[str, pd.DataFrame], bundles: S
         ax.set_title(b)
         ax.set_xlabel("z (clipped at ±8)")
     axes[0, 0].legend(fontsize=7, loc="lower left")
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=80)
 
 
 def gap_figure(path: Path, ranking: pd.DataFrame) -> Path:
@@ -100,4 +92,4 @@ def gap_figure(path: Path, ranking: pd.DataFrame) -> Path:
     ax.invert_yaxis()
     ax.set_xlabel("gap (RMS of z; 1 = within measurement scatter)")
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=80)

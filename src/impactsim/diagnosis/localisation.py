@@ -21,6 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from ..atomic import save_figure  # noqa: E402
 from .features import DESCRIPTIONS, Features  # noqa: E402
 
 STATE_ORDER = ["1", "2", "3a", "3b", "3c", "4", "5", "6a", "6b", "cycle", "tightening"]
@@ -87,9 +88,4 @@ def heatmap(table: pd.DataFrame, path: Path, *, title: str = "", bundles: list[s
     fig.colorbar(im, ax=axes[:, 0].tolist(), label="z = (sim - meas) / measured scatter", shrink=0.8)
     if title:
         fig.suptitle(title)
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=80)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return save_figure(fig, path, dpi=80)

@@ -7,14 +7,13 @@ import base64
 import html
 import json
 import math
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
+from ..atomic import write_bytes
 from .effects import EFFECTS
 
 FORMAT = "impact-diagnosis/1"
@@ -157,22 +156,9 @@ def validate(doc: Mapping[str, Any]) -> None:
         raise ReportError("diagnosis.json does not follow impact-diagnosis/1:\n  " + "\n  ".join(bad))
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600; a report is meant to be read
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_json(doc: Mapping[str, Any], path: Path) -> Path:
     validate(doc)
-    _atomic_write(Path(path), (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode())
+    write_bytes(Path(path), (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode())
     return Path(path)
 
 
@@ -222,5 +208,5 @@ def write_html(path: Path, doc: Mapping[str, Any], *, sections: Sequence[tuple[s
     for title, png, caption in figures:
         parts.append(f"<h2>{html.escape(title)}</h2>{_img(png)}<p>{html.escape(caption)}</p>")
     parts.append("</body></html>")
-    _atomic_write(Path(path), "\n".join(parts).encode())
+    write_bytes(Path(path), "\n".join(parts).encode())
     return Path(path)
