@@ -30,6 +30,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .atomic import write_text
+
 METADATA = "metadata.json"
 FAILED = "failed"
 STATUS_COMPLETE = "complete"
@@ -84,10 +86,7 @@ def versions() -> dict[str, str]:
 
 def write_json(path: Path, obj: Any) -> None:
     """JSON written to a temporary file and renamed over `path` (never half-written)."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(json.dumps(_jsonable(obj), indent=2, sort_keys=False, allow_nan=False) + "\n",
-                   encoding="utf-8")
-    os.replace(tmp, path)
+    write_text(path, json.dumps(_jsonable(obj), indent=2, sort_keys=False, allow_nan=False) + "\n")
 
 
 def write_table(directory: Path, name: str, df: pd.DataFrame, csv: bool = False) -> list[str]:

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..atomic import write_text
 from ..measurement import measurement_chain
 from ..measurement.chain import DEFAULT_FILTER
 from .effects import EFFECTS
@@ -120,10 +121,7 @@ def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, flo
     answer = {"case": out.name, "effect": effect or "none", "parameters": params, "seed": seed,
               "scatter": SCATTER, "noise": NOISE, "duration_scale": duration_scale,
               "scatter_phases": {n: dict(r.fixed) for n, r in runs.items()}, "n_impacts": counts}
-    ans = out.with_name(out.name + ".answer.json")
-    ans_tmp = ans.with_name(ans.name + ".tmp")
-    ans_tmp.write_text(json.dumps(answer, indent=2))
-    ans_tmp.replace(ans)
+    write_text(out.with_name(out.name + ".answer.json"), json.dumps(answer, indent=2))
     return out
 
 

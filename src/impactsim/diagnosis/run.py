@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from ..atomic import write_text
 from ..measurement import MeasurementError, read_case
 from ..measurement.case import Case
 from . import figures, report
@@ -267,9 +268,7 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
             sections.append((f"How far: per feature, base vs base + {best}",
                              report._table(per.head(30)) + "<p>The 30 largest base discrepancies; the full "
                              "table is gap_per_feature.csv beside this report.</p>"))
-            tmp = out_dir / ".gap_per_feature.csv.tmp"
-            per.to_csv(tmp, index=False)
-            tmp.replace(out_dir / "gap_per_feature.csv")
+            write_text(out_dir / "gap_per_feature.csv", per.to_csv(index=False))
         tabs = {"base": loc, **({f"base + {verdict}": cand_tables[verdict]}
                                 if cand_tables and verdict in cand_tables else {})}
         figs.append(("Measured vs base vs base + effect, per state",
@@ -280,9 +279,7 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
                                                        {k: v for k, v in simsegs.items() if v}),
                      "Measured torque with the segmentation (shaded) and the simulations."))
     if len(loc):
-        tmp = out_dir / ".localisation.csv.tmp"
-        loc.to_csv(tmp, index=False)
-        tmp.replace(out_dir / "localisation.csv")
+        write_text(out_dir / "localisation.csv", loc.to_csv(index=False))
     hpath = report.write_html(out_dir / "report.html", doc, sections=sections, figures=figs)
     return Outcome(doc, jpath, hpath, missing)
 
