@@ -219,3 +219,31 @@ def test_a_small_magnitude_is_found_with_a_small_budget() -> None:
     res = fit_effect(eff, simulate, meas, {"d1": meta}, ["d1"], {}, max_evaluations=5)
     assert res.parameters["motor.sag_V_per_kJ"] == pytest.approx(12.0, abs=3.0)
     assert res.evaluations <= 5
+
+
+def test_the_margin_compares_two_candidates_on_the_same_rows(sides, monkeypatch) -> None:
+    """Measured peaks falling over the run. `A` (the falling peaks) and `B` (constant peaks at
+    the measured mean) share the mean-peak row; each is also credited with one row of its own,
+    where each improves about as much. On their own rows they tie, but B leaves the peak trend,
+    A's other row, as wrong as the base, while A gets B's row right as well: on the rows of both
+    together A is clearly better, so B is not within the margin."""
+    from impactsim.diagnosis import effects
+
+    peak = ("3c", "peak_torque")
+    monkeypatch.setitem(effects.SIGNATURE_ROWS, "A", frozenset({peak, ("cycle", "peak_trend")}))
+    monkeypatch.setitem(effects.SIGNATURE_ROWS, "B", frozenset({peak, ("3c", "impulse")}))
+    flat = {}
+    for i, (b, dt) in enumerate(BUNDLES.items()):
+        n = int(0.4 / dt)
+        peaks = 200.0 * (1 - 0.5 * 0.5 * n * dt) + 8.0 * np.random.default_rng(700 + i).standard_normal(n)
+        t, sig = train(n=n, interval=dt, fs=FS, peaks=peaks)
+        sig["torque_Nm"] = sig["torque_Nm"] + np.random.default_rng(710 + i).normal(0, 1.5, t.size)
+        flat[b] = compute_features(segment(t, sig, "hopkinson_bar"), FS, seed=700)
+    r = rank_candidates(sides["meas_sag"], sides["base"], {"A": sides["sag"], "B": flat},
+                        diagnose=["d1"], holdout=["h1", "h2"], n_boot=200)
+    t = r.table.set_index("effect")
+    assert r.verdict == "A" and t.loc["B", "significant"]
+    # each one's credited delta chi² on its own rows: a tie by the paired bootstrap
+    assert np.quantile(r.boot["A"] - r.boot["B"], 0.05) <= 0
+    # ... but not on the same rows
+    assert not t.loc["B", "within_margin"]

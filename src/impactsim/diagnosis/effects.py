@@ -36,8 +36,9 @@ rows where its physics acts.
 
 The ranking lists significant candidates first, each group by credited delta chi²; the verdict
 is the first candidate if it is significant, else `none`. A runner-up is *within the margin* of
-the best if the lower `alpha` quantile of the paired difference of their bootstrap credited
-delta chi² is <= 0; the report flags such ambiguity. The reported gaps are the excess gap G of
+the best if the lower `alpha` quantile of the paired bootstrap difference of their chi² over
+the holdout rows of both signatures together is <= 0 (`_margin`: both on the same rows); the
+report flags such ambiguity. The reported gaps are the excess gap G of
 stats.py over all rows and reduction = 1 - G_after / G_before.
 """
 
@@ -309,9 +310,9 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
     gd0, gh0 = gap(t0, diagnose), gap(t0, holdout)
     # one set of measured resamples for every candidate: paired replicates
     reps = {b: measured_replicates(measured[b], seed, n_boot) for b in holdout}
-    rows, boots = [], {}
+    rows, boots, tables = [], {}, {}
     for name, feats in candidates.items():
-        t1 = localise(measured, feats, sig)
+        t1 = tables[name] = localise(measured, feats, sig)
         gh1, gd1 = gap(t1, holdout), gap(t1, diagnose)
         total = delta_chi2(measured, t0, t1, reps, holdout)
         dc = delta_chi2(measured, t0[signature_mask(t0, name)], t1[signature_mask(t1, name)], reps, holdout)
@@ -341,11 +342,27 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
                               na_position="last").reset_index(drop=True)
     best = table.effect.iloc[0]
     # ambiguity is about the verdict: with none significant there is no best to be close to
-    table["within_margin"] = [
-        bool(n != best and bool(table.significant.iloc[0]) and np.quantile(boot[best] - boot[n], alpha) <= 0)
-        for n in table.effect]
+    table["within_margin"] = [bool(n != best and bool(table.significant.iloc[0])
+                                   and _margin(measured, tables[best], tables[n], best, n, reps, holdout,
+                                               alpha) <= 0) for n in table.effect]
     verdict = str(best) if bool(table.significant.iloc[0]) else "none"
     return Ranking(table, verdict, rule, boot)
+
+def _margin(measured: Mapping[str, Features], t_best: pd.DataFrame, t_other: pd.DataFrame, best: str,
+            other: str, reps: Mapping[str, np.ndarray], holdout: Sequence[str], alpha: float) -> float:
+    """Lower `alpha` quantile of chi²(other) - chi²(best) over the holdout rows in the union of
+    both signatures, paired bootstrap. Both are judged on the same rows: comparing each one's own
+    credited delta chi² let a Stribeck fit to friction-rising-with-preload data tie with the
+    truth by improving the one row the two signatures share, while it did nothing on the
+    truth's other rows."""
+    rows = SIGNATURE_ROWS.get(best, frozenset()) | SIGNATURE_ROWS.get(other, frozenset())
+
+    def on(t: pd.DataFrame) -> pd.DataFrame:
+        return t[[(s, f) in rows for s, f in zip(t.state, t.feature)]] if rows else t
+
+    d = delta_chi2(measured, on(t_other), on(t_best), reps, holdout)
+    return float(np.quantile(d["boot"], alpha)) if d["n_rows"] and len(d["boot"]) else np.nan
+
 
 RULE = ("credited delta chi² = chi²_before - chi²_after over the holdout rows where the candidate's "
         "physics is expected to show (its signature features, listed with the ranking; z in standard "
@@ -358,4 +375,4 @@ RULE = ("credited delta chi² = chi²_before - chi²_after over the holdout rows
         "its delta chi² over all holdout rows is positive (it does not make the holdout worse); "
         "candidates ranked by credited delta chi², the verdict is the best significant one, else none; "
         "a runner-up is within the margin of the best if the {alpha:.0%} quantile of the paired "
-        "difference of their credited delta chi² is <= 0")
+        "difference of their chi² over the holdout rows of both signatures together is <= 0")
