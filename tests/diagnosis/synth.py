@@ -12,18 +12,19 @@ def half_sine(t: np.ndarray, t0: float, dur: float, amp: float) -> np.ndarray:
 
 def train(n: int = 20, interval: float = 0.025, dur: float = 3e-4, fs: float = 50000.0,
           peaks: np.ndarray | None = None, weak: dict[int, tuple[float, float]] | None = None,
-          gain: float | None = None, thread: np.ndarray | None = None, ring: float = 0.0,
+          gain: float | np.ndarray | None = None, thread: np.ndarray | None = None, ring: float = 0.0,
           t0: float = 0.01, ring_delay: float = 4e-4) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """n main pulses every `interval`; `weak` = {cycle: (delay after the main pulse, peak)};
-    `gain`: preload step per main impact (a smooth step over the pulse); `thread`: thread-torque
-    peak per impact (half sine over the pulse); `ring`: amplitude of a 12 kHz ringing decaying
-    over 0.5 ms, starting `ring_delay` after each pulse (so its high-frequency energy does not
-    mix with that of the pulse's own end)."""
+    `gain`: preload step per main impact (a smooth step over the pulse; one value or one per
+    impact); `thread`: thread-torque peak per impact (half sine over the pulse); `ring`: amplitude
+    of a 12 kHz ringing decaying over 0.5 ms, starting `ring_delay` after each pulse (so its
+    high-frequency energy does not mix with that of the pulse's own end)."""
     t = np.arange(0.0, t0 + n * interval + 0.01, 1 / fs)
     peaks = np.full(n, 200.0) if peaks is None else np.asarray(peaks, dtype=float)
     y = np.zeros_like(t)
     pre = np.zeros_like(t)
     thr = np.zeros_like(t)
+    gains = None if gain is None else np.broadcast_to(np.asarray(gain, dtype=float), (n,))
     for k in range(n):
         ts = t0 + k * interval
         y += half_sine(t, ts, dur, peaks[k])
@@ -34,8 +35,8 @@ def train(n: int = 20, interval: float = 0.025, dur: float = 3e-4, fs: float = 5
         if weak and k in weak:
             d, a = weak[k]
             y += half_sine(t, ts + d, dur, a)
-        if gain is not None:
-            pre += gain * np.clip((t - ts) / dur, 0, 1)
+        if gains is not None:
+            pre += gains[k] * np.clip((t - ts) / dur, 0, 1)
         if thread is not None:
             thr += half_sine(t, ts, dur, thread[k])
     sig = {"torque_Nm": y}

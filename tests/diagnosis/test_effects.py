@@ -247,3 +247,32 @@ def test_the_margin_compares_two_candidates_on_the_same_rows(sides, monkeypatch)
     assert np.quantile(r.boot["A"] - r.boot["B"], 0.05) <= 0
     # ... but not on the same rows
     assert not t.loc["B", "within_margin"]
+
+
+def test_a_calibrated_parameter_that_absorbed_the_effect_is_profiled() -> None:
+    """The base calibration, which has no sag, matched the sagged train's mean peak with a lower
+    peak level k (0.906 instead of 1). Held there, the sag that makes the trend right also lowers
+    the mean further, and the fit settles on a compromise well below the truth; with k re-fitted
+    at every sag value (profile) it finds the truth, sag and level both."""
+    n = 16
+    meta = BundleMeta(format="impact-measurement/1", rig="hopkinson_bar", speed="medium",
+                      sample_rate_hz=FS, filter=None)
+
+    def simulate(params):
+        sag = params["motor.sag_V_per_kJ"] / 100.0 if params.get("motor.battery_sag") else 0.0
+        t, sig = train(n=n, interval=0.025, fs=FS, peaks=sag_peaks(n, 0.025, sag, 7) * params["tool.k"] / 1e4)
+        sig["torque_Nm"] = sig["torque_Nm"] + np.random.default_rng(8).normal(0, 1.5, t.size)
+        return {"d1": (t, sig)}
+
+    truth = {"motor.battery_sag": 1.0, "motor.sag_V_per_kJ": 50.0, "tool.k": 1e4}
+    meas = {"d1": compute_features(segment(*simulate(truth)["d1"], "hopkinson_bar"), FS)}
+    calibrated = {"tool.k": 0.90625e4}
+    eff = Effect("battery_sag", "C motor / battery", "motor.battery_sag",
+                 {"motor.sag_V_per_kJ": (20.0, 0.0, 150.0)}, ("hopkinson_bar",), "tool.k")
+    held = fit_effect(eff, simulate, meas, {"d1": meta}, ["d1"], calibrated, max_evaluations=10)
+    prof = fit_effect(eff, simulate, meas, {"d1": meta}, ["d1"], calibrated, max_evaluations=10,
+                      profile=("tool.k", calibrated["tool.k"]))
+    assert held.parameters["motor.sag_V_per_kJ"] < 35.0
+    assert prof.parameters["motor.sag_V_per_kJ"] == pytest.approx(50.0, abs=8.0)
+    assert prof.parameters["tool.k"] == pytest.approx(1e4, rel=0.04)
+    assert prof.chi2_per_row < 0.5 * held.chi2_per_row

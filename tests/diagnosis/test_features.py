@@ -65,6 +65,33 @@ def test_tightening_features() -> None:
     assert ("tightening", "gain_trend") in s.index
 
 
+def test_a_soft_start_of_the_preload_rise_and_its_scatter_in_order() -> None:
+    """Gains falling from 1.8 to 0.6 kN (the base joint) against the same with the first three
+    impacts soft (0.2, 0.9, 1.3 kN, a misaligned bearing face), 40 N of cycle-to-cycle scatter.
+    The ratio of the first three gains to the next six tells them apart; its standard error is
+    that of the scatter (analytic: 40 N on means of 3 and 6), not of shuffling the order of the
+    tightening, which a whole-cycle resampling does (it puts any impact first)."""
+    rng = np.random.default_rng(3)
+    base = np.linspace(1800.0, 600.0, 20)
+    soft = base.copy()
+    soft[:3] = [200.0, 900.0, 1300.0]
+    noise = 40.0 * rng.standard_normal(20)
+    f = {}
+    for name, g in {"base": base, "soft": soft}.items():
+        f[name] = feats("bolted_joint", n=20, gain=g + noise, thread=np.full(20, 120.0))
+    key = ("tightening", "start_gain_ratio")
+    want = {n: np.mean(g[:3]) / np.mean(g[3:9]) for n, g in {"base": base, "soft": soft}.items()}
+    assert f["base"].at[key, "value"] == pytest.approx(want["base"], abs=0.03) and want["base"] > 1.1
+    assert f["soft"].at[key, "value"] == pytest.approx(want["soft"], abs=0.03) and want["soft"] < 0.6
+    r, m1, m2 = want["base"], np.mean(base[:3]), np.mean(base[3:9])
+    sd = noise.std(ddof=1)
+    analytic = r * np.hypot(sd / np.sqrt(3) / m1, sd / np.sqrt(6) / m2)
+    assert 0.7 * analytic < f["base"].at[key, "se"] < 1.4 * analytic
+    shuffled = np.std([np.mean(x[:3]) / np.mean(x[3:9]) for x in
+                       (np.sort(rng.integers(0, 20, 20)) for _ in range(200)) for x in [base[x]]])
+    assert shuffled > 2.5 * analytic
+
+
 def test_weak_impacts_need_three_samples_for_a_scatter() -> None:
     s = feats(n=12, weak={3: (3e-3, 40.0)})
     assert s.at[("3b", "weak_peak"), "n"] == 1 and np.isnan(s.at[("3b", "weak_peak"), "scatter"])

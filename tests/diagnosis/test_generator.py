@@ -42,9 +42,29 @@ def test_generated_case_reads_and_hides_the_answer(tmp_path) -> None:
     quiet = hb.data.torque_Nm[hb.data.time_s < 0.009]
     assert quiet.std() == pytest.approx(0.01 * hb.data.torque_Nm.abs().max(), rel=0.2)
     assert 0.9 * 180 < hb.data.torque_Nm.max() < 180 * 1.05
-    # the rig stops 15 ms after the 25 kN target preload
-    t25 = bj.data.time_s[bj.data.preload_N >= 25000].iloc[0]
-    assert bj.data.time_s.iloc[-1] == pytest.approx(t25 + 0.015, abs=1e-4)
+    # the rig stops 15 ms after the preload settles at the 25 kN target (test below)
+    from impactsim.diagnosis.generator import settled_crossing
+
+    t, pre = bj.data.time_s.to_numpy(), bj.data.preload_N.to_numpy()
+    assert t[-1] == pytest.approx(t[settled_crossing(t, pre)] + 0.015, abs=1e-5)
+    assert np.median(pre[t > t[-1] - 0.01]) >= 25000
+
+
+def test_the_rig_stops_on_the_settled_preload_not_on_a_pulse_lifting_it() -> None:
+    """The impact before the target lifts the preload over 25 kN for 0.3 ms, and it settles at
+    24.4 kN; the next impact settles it at 25.6 kN. The rig stops after that one: stopping on the
+    transient censored time and impacts to the target in nine of ten bolted bundles."""
+    from impactsim.diagnosis.generator import settled_crossing
+
+    fs = 150000.0
+    t = np.arange(0.0, 0.08, 1 / fs)
+    pre = np.where(t < 0.02, 23400.0, np.where(t < 0.045, 24400.0, 25600.0))
+    pre = pre + np.where((t > 0.02) & (t < 0.0203), 1500.0, 0.0)  # the pulse's lift
+    pre = pre + np.random.default_rng(0).normal(0.0, 150.0, t.size)  # sensor noise
+    i = settled_crossing(t, pre)
+    assert t[np.argmax(pre >= 25000)] < 0.021  # a plain threshold takes the transient ...
+    assert 0.045 <= t[i] < 0.0465  # ... the settled preload the step after it
+    assert settled_crossing(t, np.minimum(pre, 24900.0)) is None
 
 
 def test_bolted_runs_last_until_the_target_preload() -> None:

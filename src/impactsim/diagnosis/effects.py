@@ -66,6 +66,9 @@ class Effect:
     flag: str  # Boolean FMU parameter that switches it on
     parameters: dict[str, tuple[float, float, float]]  # name -> (default, lower, upper)
     rigs: tuple[str, ...]  # rigs on which it can act at all
+    # calibrated base parameter the base calibration bends to absorb this effect on the
+    # `calibrate` bundles; profiled (re-fitted for every value of the effect's own parameters)
+    profile: str | None = None
 
 
 # names and key elements: ../shared/specs/diagnosis.md; flags and parameters: modelica/README.md
@@ -73,9 +76,9 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in [
     Effect("thread_friction_preload", "WSP thread", "bolt.thread_friction_preload",
            {"bolt.tfp_rise": (0.3, 0.0, 1.5), "bolt.tfp_F": (1e4, 1e3, 5e4)}, ("bolted_joint",)),
     Effect("battery_sag", "C motor / battery", "motor.battery_sag",
-           {"motor.sag_V_per_kJ": (20.0, 0.0, 200.0)}, ("hopkinson_bar", "bolted_joint")),
+           {"motor.sag_V_per_kJ": (20.0, 0.0, 200.0)}, ("hopkinson_bar", "bolted_joint"), "motor.d_m"),
     Effect("socket_backlash", "WSP socket drive", "socket.socket_backlash",
-           {"socket.b": (0.02, 0.0, 0.1)}, ("hopkinson_bar", "bolted_joint")),
+           {"socket.b": (0.02, 0.0, 0.1)}, ("hopkinson_bar", "bolted_joint"), "socket.k"),
     Effect("jaw_edge_contact", "WSP hammer-anvil jaws", "jaws.jaw_edge_contact",
            {"jaws.edge_chamfer": (8e-4, 0.0, 2e-3)},
            ("hopkinson_bar", "bolted_joint")),
@@ -108,6 +111,16 @@ BASE_REFIT: dict[str, dict[str, tuple[float, float]]] = {
 # longer at 1e-5 than at 3e-5 (16 s instead of 2.5 s per bolted bundle): one such corner of the
 # control's grid, inherited by every candidate, doubled a whole diagnosis
 CONTROL = "base_refit"
+
+# Why profile: a sagging battery slows the motor over the calibrate bundle as a stronger motor
+# droop does, and the calibration, which has no sag, took the droop (motor.d_m 0.00067 against
+# the true 0.0012 on the project's own sag case); a socket clearance lowers and widens the pulse
+# as a softer socket does (socket.k 12600 against 15000). With the calibrated value held, the
+# true sag or clearance then overshoots and the candidate loses to the base. A grid over the
+# magnitude with the parameter held, then over the parameter, only walks along one side of that
+# diagonal valley; re-fitting the parameter at every magnitude (profile) follows it.
+PROFILE_FACTOR = 1.5  # profile points: calibrated value x {1/f, 1, f}, then the parabola's vertex
+PROFILE_RANGE = 4.0  # the vertex stays within calibrated value x [1/r, r]
 
 
 def refit_space(rigs: set[str], base: Mapping[str, float], defaults: Mapping[str, float]
@@ -143,13 +156,17 @@ SIGNATURES = {
 # two share that row; what tells them apart is the rest of each signature (a TFP fit to Stribeck
 # data is credited 125 against Stribeck's 172 on ex_stribeck). A feature for the friction while
 # the bolt slides fast (Stribeck: base value, TFP: raised) would separate them cleanly.
+# Backlash: "delayed torque rise" includes how the rise ends: the clearance closes at speed, a
+# secondary impact that steps the torque up, which shows as energy above 5 kHz within the pulse
+# (on the project's own backlash case that row carries 121 of its 163 holdout delta chi²; the
+# 10-90 % rise time alone barely moves).
 SIGNATURE_ROWS: dict[str, frozenset[tuple[str, str]]] = {k: frozenset(v) for k, v in {
     "thread_friction_preload": [("tightening", "thread_peak_trend"), ("tightening", "gain_trend"),
                                 ("5", "static_thread_slope")],
     "battery_sag": [("cycle", "peak_trend"), ("cycle", "interval_trend"), ("3c", "peak_torque"),
                     ("cycle", "impact_interval")],
     "socket_backlash": [("3c", "rise_time"), ("3c", "peak_torque"), ("3c", "pulse_duration"),
-                        ("4", "abatement_rms"), ("4", "undershoot"), ("4", "hf_energy"),
+                        ("3c", "hf_energy"), ("4", "abatement_rms"), ("4", "undershoot"), ("4", "hf_energy"),
                         ("4", "decay_time")],
     "jaw_edge_contact": [("cycle", "peak_cv"), ("cycle", "weak_per_cycle"), ("3a", "weak_peak"),
                          ("3b", "weak_peak"), ("3c", "peak_torque")],
@@ -157,8 +174,9 @@ SIGNATURE_ROWS: dict[str, frozenset[tuple[str, str]]] = {k: frozenset(v) for k, 
                         ("3c", "thread_peak"), ("5", "static_thread_slope")],
     "anvil_torsion_mode": [("3c", "hf_energy"), ("4", "hf_energy"), ("4", "abatement_rms"),
                            ("4", "undershoot")],
-    "head_misalignment": [("tightening", "preload_gain"), ("tightening", "gain_trend"),
-                          ("tightening", "time_to_preload"), ("tightening", "impacts_to_preload")],
+    "head_misalignment": [("tightening", "start_gain_ratio"), ("tightening", "preload_gain"),
+                          ("tightening", "gain_trend"), ("tightening", "time_to_preload"),
+                          ("tightening", "impacts_to_preload")],
     "hand_reaction": [("4", "abatement_rms"), ("4", "undershoot"), ("5", "quiet_rms"),
                       ("cycle", "peak_cv"), ("cycle", "impact_interval")],
 }.items()}
@@ -191,7 +209,8 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
                metas: Mapping[str, BundleMeta], fit_bundles: Sequence[str], base: Mapping[str, float],
                *, max_evaluations: int = 8, noise_abs: Mapping[str, Mapping[str, float]] | None = None,
                seed: int = 0, refit: Mapping[str, tuple[float, float, float]] | None = None,
-               sigma: Mapping[str, pd.Series] | None = None) -> FitResult:
+               sigma: Mapping[str, pd.Series] | None = None,
+               profile: tuple[str, float] | None = None) -> FitResult:
     """Fit `effect`'s own parameters on `fit_bundles` by minimising chi² / N (stats.py) with the
     bounded grid search of search.py (first parameter = the effect's magnitude: a grid over its
     range, then the second, then parabolic refinements); `effect=None` evaluates the base model
@@ -201,7 +220,10 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     start (the base value is one of the grid points). `sigma`: the per-row sigma, from the base
     simulation (stats.sigmas) so that no candidate is judged by its own noise; None: from the
     measurement alone. `simulate` must return at least the fitting bundles; `noise_abs[bundle]`
-    gives the simulated signals the measured noise floor (see measurement_chain)."""
+    gives the simulated signals the measured noise floor (see measurement_chain). `profile` =
+    (name, calibrated value): a base parameter re-fitted (PROFILE_FACTOR points and a parabola's
+    vertex) at every point the search evaluates, so one search evaluation costs 4-5 simulations
+    of the fitting bundles."""
     sig = sigma if sigma is not None else sigmas(measured, {})
 
     def features_for(params: Mapping[str, float]) -> dict[str, Features]:
@@ -248,17 +270,47 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         p.update({n: float(np.exp(x) if lg else x) for n, x, lg in zip(names, v, is_log)})
         return p
 
+    profiled: dict[tuple[float, ...], float] = {}  # search point -> best profile value
+
+    def run(p: dict[str, float]) -> tuple[float, float, dict[str, Features]]:
+        try:
+            f = features_for(p)
+        except (RuntimeError, ValueError) as e:  # a corner of the box the model cannot run
+            failures.append(f"{p}: {e}")
+            return FAILED, FAILED, {}
+        q, g = score(f)
+        return (q if np.isfinite(q) else FAILED), g, f
+
+    def profile_run(p: dict[str, float]) -> tuple[float, tuple[float, float, dict[str, Features]]]:
+        """The profile parameter's best value at p and that run (comment at PROFILE_FACTOR):
+        three points, then the vertex of the parabola through the best three, once more if the
+        first vertex lay outside the points (the calibration's value can be 2x off)."""
+        name, v0 = profile
+        x = [v0 / PROFILE_FACTOR, v0, v0 * PROFILE_FACTOR]
+        runs = [run({**p, name: xi}) for xi in x]
+        for _ in range(2):
+            order = np.argsort([r[0] for r in runs])[:3]
+            xs, qs = np.array(x)[order], np.array([runs[i][0] for i in order])
+            if np.any(qs >= FAILED) or np.ptp(xs) <= 0:
+                break
+            a, b, _ = np.polyfit(xs, qs, 2)  # chi² is near quadratic in the value, not its log
+            xv = float(np.clip(-b / (2 * a), v0 / PROFILE_RANGE, v0 * PROFILE_RANGE)) if a > 0 else np.nan
+            if not np.isfinite(xv) or np.min(np.abs(np.array(x) - xv)) < 1e-3 * v0:
+                break
+            x.append(xv)
+            runs.append(run({**p, name: xv}))
+            if xs.min() <= xv <= xs.max():
+                break
+        i = int(np.argmin([r[0] for r in runs]))
+        return float(x[i]), runs[i]
+
     def objective(u: np.ndarray) -> float:
         key = tuple(np.round(np.clip(u, 0, 1), 6))
         if key not in cache:
-            try:
-                f = features_for(params_of(np.array(key)))
-            except (RuntimeError, ValueError) as e:  # a corner of the box the model cannot run
-                failures.append(f"{params_of(np.array(key))}: {e}")
-                cache[key] = (FAILED, FAILED, {})
-                return FAILED
-            q, g = score(f)
-            cache[key] = (q if np.isfinite(q) else FAILED, g, f)
+            if profile is None:
+                cache[key] = run(params_of(np.array(key)))
+            else:
+                profiled[key], cache[key] = profile_run(params_of(np.array(key)))
         return cache[key][0]
 
     # the control grids its base parameters; a candidate its own, the base ones held at the
@@ -271,7 +323,10 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         raise ValueError(f"{label}: every fit evaluation failed, e.g. {failures[0]}")
     u = np.array(best[0])
     p = params_of(u)
-    return FitResult(label, {n: p[n] for n in names}, best[1][1], int(nfev), best[1][2], best[1][0])
+    out = {n: p[n] for n in names}
+    if profile is not None:
+        out[profile[0]] = profiled[best[0]]
+    return FitResult(label, out, best[1][1], int(nfev), best[1][2], best[1][0])
 
 
 FAILED = 1e12  # objective of a simulation that failed: worse than any real chi² / N

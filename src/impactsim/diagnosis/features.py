@@ -36,6 +36,7 @@ PRELOAD_LEVEL_N = 25000.0  # the paper's target preload
 THREAD_TAIL_S = 1e-3  # thread torque keeps turning the bolt after the torque lobe (slip phase)
 STATIC_MIN_SAMPLES = 20  # a state-5 stretch shorter than this gives no usable median
 N_BOOT = 200
+START_IMPACTS = 3  # the start of the preload rise (start_gain_ratio)
 MIN_SAMPLES = 3  # fewer per-cycle values give no usable scatter: no z for that feature
 REL_FLOOR = 0.02
 TIME_FEATURES = {"pulse_duration", "rise_time", "decay_time", "impact_interval", "time_to_preload",
@@ -71,6 +72,8 @@ DESCRIPTIONS: dict[tuple[str, str], tuple[str, str]] = {
     ("tightening", "preload_gain"): ("N", "preload rise per main impact"),
     ("tightening", "gain_trend"): ("-", "slope of preload gain vs preload / mean gain x 25 kN"),
     ("tightening", "thread_peak_trend"): ("-", "slope of thread-torque maxima vs impact number / mean x n"),
+    ("tightening", "start_gain_ratio"): ("-", f"mean preload gain of the first {START_IMPACTS} main "
+                                               f"impacts / of the next {2 * START_IMPACTS}"),
     ("tightening", "time_to_preload"): ("s", f"first main impact to preload {PRELOAD_LEVEL_N / 1e3:g} kN"),
     ("tightening", "impacts_to_preload"): ("-", f"main impacts until preload {PRELOAD_LEVEL_N / 1e3:g} kN"),
 }
@@ -279,6 +282,50 @@ def _static_thread_slope(c: _Cols) -> float:
     return _slope(c["static_preload"], c["static_thread"])
 
 
+def _start_gain_ratio(c: _Cols) -> float:
+    """How the preload rise starts against how it goes on. A bearing face not square to the axis
+    makes the first impacts gain little preload and the following ones the base slope (a soft,
+    smooth start), while the base joint gains most at the start and less as the preload grows.
+    The gain trend over the whole tightening hardly sees it: three low gains among twenty."""
+    g = c["preload_gain"]
+    n = START_IMPACTS
+    if len(g) < 3 * n or not (np.isfinite(g[:n]).any() and np.isfinite(g[n:3 * n]).any()):
+        return np.nan
+    later = np.nanmean(g[n:3 * n])
+    return float(np.nanmean(g[:n]) / later) if later > 0 else np.nan
+
+
+def _in_order_boot(full: _Cols, fn: Callable[[_Cols], float], column: str) -> Callable[[_Cols], float]:
+    """Bootstrap of a feature of the *order* of `column` over the tightening (where it starts):
+    resampling whole cycles would put any cycle first, so it resamples the cycle-to-cycle
+    scatter instead, the residuals about a smooth trend (local quadratic over 5 impacts, each
+    residual scaled to the scatter's variance), keeping the trend in place. A resample of the
+    cycle table picks the residuals (placed in an order fixed by a permutation), so it stays
+    paired with the other features."""
+    y = full[column]
+    ok = np.isfinite(y)
+    if ok.sum() < 5:
+        return lambda sub: np.nan
+    n = int(ok.sum())
+    smoother = sps.savgol_filter(np.eye(n), 5, 2, axis=0, mode="interp")
+    trend = smoother @ y[ok]
+    res = np.full(y.size, np.nan)
+    # residual k has variance sigma² |row k of (I - S)|² for a linear smoother S
+    res[ok] = (y[ok] - trend) / np.clip(np.linalg.norm(np.eye(n) - smoother, axis=1), 0.2, None)
+    pos = {int(k): i for i, k in enumerate(full["cycle"])}
+    # the draws come sorted, a cycle drawn twice twice in a row: spread them over the tightening
+    spread = np.random.default_rng(len(y)).permutation(len(y))
+
+    def boot(sub: _Cols) -> float:
+        r = res[[pos.get(int(k), 0) for k in sub["cycle"]]]
+        r = r[spread[:r.size]] if r.size == spread.size else r
+        r = r[np.isfinite(r)]
+        if r.size == 0:
+            return np.nan
+        return fn(_Cols({column: trend + np.resize(r, n)}))
+    return boot
+
+
 def _peak_cv(c: _Cols) -> float:
     p = c["peak_torque"]
     return float(np.std(p, ddof=1) / np.mean(p))  # main peaks are always finite
@@ -294,6 +341,7 @@ BOLTED_BUNDLE_FEATURES: dict[tuple[str, str], tuple[Callable, Callable]] = {
     ("tightening", "gain_trend"):
         (_rel_slope("preload_before", "preload_gain", lambda c: PRELOAD_LEVEL_N),) * 2,
     ("tightening", "thread_peak_trend"): (_rel_slope("cycle", "thread_peak", lambda c: float(len(c))),) * 2,
+    ("tightening", "start_gain_ratio"): (_start_gain_ratio, None),  # bootstrap: _in_order_boot
     ("tightening", "time_to_preload"): (_time_to_preload, _time_to_preload_boot),
     ("tightening", "impacts_to_preload"): (_impacts_to_preload, _impacts_to_preload_boot),
     ("5", "static_thread_slope"): (_static_thread_slope,) * 2,
@@ -335,6 +383,7 @@ def compute_features(seg: Segmentation, sample_rate_hz: float, *, seed: int = 0,
     if seg.rig == "bolted_joint":
         wanted += [f for f in BOLTED_CYCLE_FEATURES if f[1] in c.columns]
         need = {"gain_trend": "preload_gain", "thread_peak_trend": "thread_peak",
+                "start_gain_ratio": "preload_gain",
                 "time_to_preload": "preload_gain", "impacts_to_preload": "preload_gain",
                 "static_thread_slope": "static_thread"}
         bundle_feats.update({k: v for k, v in BOLTED_BUNDLE_FEATURES.items() if need[k[1]] in c.columns})
@@ -361,6 +410,9 @@ def compute_features(seg: Segmentation, sample_rate_hz: float, *, seed: int = 0,
                      "scatter": max(np.nan_to_num(std), _floor(feat, mean, sample_rate_hz, v.size))
                      if v.size >= MIN_SAMPLES else np.nan, "censored": False})
     cols = _Cols({k: c[k].to_numpy(dtype=float) for k in c.columns})
+    if ("tightening", "start_gain_ratio") in bundle_feats:
+        bundle_feats[("tightening", "start_gain_ratio")] = (
+            _start_gain_ratio, _in_order_boot(cols, _start_gain_ratio, "preload_gain"))
     for (state, feat), (fn, fboot) in bundle_feats.items():
         val = float(fn(cols)) if len(c) >= 3 else np.nan
         censored = False

@@ -40,6 +40,14 @@ SCATTER = {"jaws.scatter_k": 0.2, "jaws.scatter_c": 0.2, "jaws.scatter_mu": 0.3}
 NOISE = 0.01  # of full scale, as the example data
 STOP_AFTER_PRELOAD_N = 25000.0
 STOP_MARGIN_S = 0.015
+# The rig stops on the settled preload, as the examples' rig does: during the impact that brings
+# the bolt close to the target the pulse itself lifts the preload over it for a fraction of a
+# millisecond, and it settles 0.1-0.8 kN below. Stopping on that transient cut the record before
+# the impact that really reaches the target, so time and impacts to 25 kN were censored in 9 of
+# the 10 bolted bundles of the project's own benchmark.
+STATIC_HOLD_S = 3e-3  # the (1 ms median-smoothed) preload must stay at the target this long
+STATIC_SMOOTH_S = 1e-3
+NEXT_IMPACT_S = 0.04  # the impact after a transient crossing comes within this (bolted: 23-26 ms)
 DECIMALS = {"time_s": 7, "torque_Nm": 2, "preload_N": 1, "thread_torque_Nm": 2}
 
 
@@ -49,9 +57,27 @@ def _runs(seed: int, duration_scale: float) -> dict[str, BundleRun]:
     for name, (rig, speed, _, dur) in LAYOUT.items():
         phases = {f"jaws.scatter_phase{i}": float(rng.uniform(0, 2 * np.pi)) for i in (1, 2, 3)}
         # the simulation runs a little past the cut (margin + 5 ms for the filter's delay)
-        stop = (STOP_AFTER_PRELOAD_N, STOP_MARGIN_S + 5e-3) if rig == "bolted_joint" else (None, 0.0)
+        # the simulation stops on the first (maybe transient) crossing: it runs on long enough
+        # for the next impact, margin and filter delay
+        stop = ((STOP_AFTER_PRELOAD_N, NEXT_IMPACT_S + STOP_MARGIN_S + 5e-3) if rig == "bolted_joint"
+                else (None, 0.0))
         runs[name] = BundleRun(rig, speed, dur * duration_scale, {**SCATTER, **phases}, *stop)
     return runs
+
+
+def settled_crossing(t: np.ndarray, preload: np.ndarray, level: float = STOP_AFTER_PRELOAD_N) -> int | None:
+    """Index of the first sample from which the median-smoothed preload stays at `level` or
+    above for STATIC_HOLD_S (a pulse's transient lift above it does not count), None if never."""
+    from scipy.ndimage import median_filter
+
+    dt = float(np.median(np.diff(t)))
+    smooth = median_filter(preload, size=max(1, int(round(STATIC_SMOOTH_S / dt))), mode="nearest")
+    hold = max(1, int(round(STATIC_HOLD_S / dt)))
+    above = (smooth >= level).astype(int)
+    if above.size < hold:
+        return None
+    runs = np.flatnonzero(np.convolve(above, np.ones(hold, dtype=int), mode="valid") == hold)
+    return int(runs[0]) if runs.size else None
 
 
 def _write_bundle(folder: Path, name: str, t: np.ndarray, sig: Mapping[str, np.ndarray], seed: int) -> int:
@@ -110,9 +136,9 @@ def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, flo
             rig, _, fs, _ = LAYOUT[name]
             ts, ms = measurement_chain(t, sig, fs, noise=NOISE, seed=seed * 100 + i)
             if rig == "bolted_joint":
-                hit = np.flatnonzero(ms["preload_N"] >= STOP_AFTER_PRELOAD_N)
-                if hit.size:  # the rig stops the tool after the target preload, as in the examples
-                    keep = ts <= ts[hit[0]] + STOP_MARGIN_S
+                hit = settled_crossing(ts, ms["preload_N"])
+                if hit is not None:  # the rig stops the tool after the target preload
+                    keep = ts <= ts[hit] + STOP_MARGIN_S
                     ts, ms = ts[keep], {k: v[keep] for k, v in ms.items()}
             counts[name] = _write_bundle(tmp / name, name, ts, ms, seed)
         (tmp / "case.yaml").write_text("format: impact-diagnosis-case/2\n" + "".join(
