@@ -81,7 +81,7 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in [
            {"socket.b": (0.02, 0.0, 0.1)}, ("hopkinson_bar", "bolted_joint"), "socket.k"),
     Effect("jaw_edge_contact", "WSP hammer-anvil jaws", "jaws.jaw_edge_contact",
            {"jaws.edge_chamfer": (8e-4, 0.0, 2e-3)},
-           ("hopkinson_bar", "bolted_joint")),
+           ("hopkinson_bar", "bolted_joint"), "jaws.c"),
     Effect("stribeck_thread", "WSP thread / head", "bolt.stribeck_thread",
            {"bolt.stribeck_peak": (0.6, 0.0, 2.0), "bolt.stribeck_w": (3.0, 0.3, 20.0)}, ("bolted_joint",)),
     Effect("anvil_torsion_mode", "CSS anvil / output shaft", "anvil.anvil_torsion_mode",
@@ -115,8 +115,9 @@ CONTROL = "base_refit"
 # Why profile: a sagging battery slows the motor over the calibrate bundle as a stronger motor
 # droop does, and the calibration, which has no sag, took the droop (motor.d_m 0.00067 against
 # the true 0.0012 on the project's own sag case); a socket clearance lowers and widens the pulse
-# as a softer socket does (socket.k 12600 against 15000). With the calibrated value held, the
-# true sag or clearance then overshoots and the candidate loses to the base. A grid over the
+# as a softer socket does (socket.k 12600 against 15000); an edge contact takes energy out of
+# the jaw impact as more jaw damping does (jaws.c 0.43 against 0.30). With the calibrated value
+# held, the true magnitude then overshoots and the candidate loses to the base. A grid over the
 # magnitude with the parameter held, then over the parameter, only walks along one side of that
 # diagonal valley; re-fitting the parameter at every magnitude (profile) follows it.
 PROFILE_FACTOR = 1.5  # profile points: calibrated value x {1/f, 1, f}, then the parabola's vertex
