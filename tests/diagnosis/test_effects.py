@@ -276,3 +276,29 @@ def test_a_calibrated_parameter_that_absorbed_the_effect_is_profiled() -> None:
     assert prof.parameters["motor.sag_V_per_kJ"] == pytest.approx(50.0, abs=8.0)
     assert prof.parameters["tool.k"] == pytest.approx(1e4, rel=0.04)
     assert prof.chi2_per_row < 0.5 * held.chi2_per_row
+
+    # as in a diagnosis: k re-calibrated on the calibrate bundle (d1) with the sag on, the other
+    # fitting bundle (d2, a faster tool) run once per search point with the k chosen there
+    runs: list[tuple[str, ...]] = []
+
+    def simulate2(params, bundles=None):
+        bundles = tuple(bundles or ("d1", "d2"))
+        runs.append(bundles)
+        out = {}
+        sag = params["motor.sag_V_per_kJ"] / 100.0 if params.get("motor.battery_sag") else 0.0
+        for b, dt in (("d1", 0.025), ("d2", 0.02)):
+            if b in bundles:
+                peaks = sag_peaks(n, dt, sag, 7) * params["tool.k"] / 1e4
+                t, sig = train(n=n, interval=dt, fs=FS, peaks=peaks)
+                sig["torque_Nm"] = sig["torque_Nm"] + np.random.default_rng(8).normal(0, 1.5, t.size)
+                out[b] = (t, sig)
+        return out
+
+    meas2 = {b: compute_features(segment(*simulate2(truth)[b], "hopkinson_bar"), FS) for b in ("d1", "d2")}
+    runs.clear()
+    two = fit_effect(eff, simulate2, meas2, {"d1": meta, "d2": meta}, ["d1", "d2"], calibrated,
+                     max_evaluations=10, profile=("tool.k", calibrated["tool.k"]), profile_bundles=["d1"])
+    assert two.parameters["motor.sag_V_per_kJ"] == pytest.approx(50.0, abs=8.0)
+    assert two.parameters["tool.k"] == pytest.approx(1e4, rel=0.04)
+    assert all(r in {("d1",), ("d2",)} for r in runs)
+    assert runs.count(("d2",)) == two.evaluations and runs.count(("d1",)) >= 3 * two.evaluations

@@ -211,7 +211,8 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
                *, max_evaluations: int = 8, noise_abs: Mapping[str, Mapping[str, float]] | None = None,
                seed: int = 0, refit: Mapping[str, tuple[float, float, float]] | None = None,
                sigma: Mapping[str, pd.Series] | None = None,
-               profile: tuple[str, float] | None = None) -> FitResult:
+               profile: tuple[str, float] | None = None,
+               profile_bundles: Sequence[str] | None = None) -> FitResult:
     """Fit `effect`'s own parameters on `fit_bundles` by minimising chi² / N (stats.py) with the
     bounded grid search of search.py (first parameter = the effect's magnitude: a grid over its
     range, then the second, then parabolic refinements); `effect=None` evaluates the base model
@@ -223,18 +224,21 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     measurement alone. `simulate` must return at least the fitting bundles; `noise_abs[bundle]`
     gives the simulated signals the measured noise floor (see measurement_chain). `profile` =
     (name, calibrated value): a base parameter re-fitted (PROFILE_FACTOR points and a parabola's
-    vertex) at every point the search evaluates, so one search evaluation costs 4-5 simulations
-    of the fitting bundles."""
+    vertex) at every point the search evaluates, on `profile_bundles` (the calibrate bundles: it
+    re-does the base calibration of that parameter with the effect on; None: all fitting
+    bundles), after which the other fitting bundles run once with the chosen value; `simulate`
+    is then also called as simulate(params, bundles)."""
     sig = sigma if sigma is not None else sigmas(measured, {})
 
-    def features_for(params: Mapping[str, float]) -> dict[str, Features]:
-        out = simulate(params)
+    def features_for(params: Mapping[str, float], bundles: Sequence[str] | None = None
+                     ) -> dict[str, Features]:
+        out = simulate(params) if bundles is None else simulate(params, bundles)
         return {b: simulated_features(*out[b], metas[b], seed=seed,
                                       noise_abs=(noise_abs or {}).get(b))[1]
-                for b in fit_bundles if b in out}
+                for b in (fit_bundles if bundles is None else bundles) if b in out}
 
-    def score(f: Mapping[str, Features]) -> tuple[float, float]:
-        t = localise({b: measured[b] for b in fit_bundles if b in measured}, f, sig)
+    def score(f: Mapping[str, Features], bundles: Sequence[str] | None = None) -> tuple[float, float]:
+        t = localise({b: measured[b] for b in (bundles or fit_bundles) if b in measured}, f, sig)
         z = t.z_se.to_numpy(dtype=float)
         z = z[np.isfinite(z)]
         return (float(np.mean(z * z)) if z.size else np.nan), excess_gap(z)
@@ -273,14 +277,18 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
     profiled: dict[tuple[float, ...], float] = {}  # search point -> best profile value
 
-    def run(p: dict[str, float]) -> tuple[float, float, dict[str, Features]]:
+    def run(p: dict[str, float], bundles: Sequence[str] | None = None
+            ) -> tuple[float, float, dict[str, Features]]:
         try:
-            f = features_for(p)
+            f = features_for(p, bundles)
         except (RuntimeError, ValueError) as e:  # a corner of the box the model cannot run
             failures.append(f"{p}: {e}")
             return FAILED, FAILED, {}
-        q, g = score(f)
+        q, g = score(f, bundles)
         return (q if np.isfinite(q) else FAILED), g, f
+
+    on = [b for b in (profile_bundles or []) if b in fit_bundles] or None  # the profile's bundles
+    rest = [b for b in fit_bundles if on and b not in on]
 
     def profile_run(p: dict[str, float]) -> tuple[float, tuple[float, float, dict[str, Features]]]:
         """The profile parameter's best value at p and that run (comment at PROFILE_FACTOR):
@@ -288,7 +296,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         first vertex lay outside the points (the calibration's value can be 2x off)."""
         name, v0 = profile
         x = [v0 / PROFILE_FACTOR, v0, v0 * PROFILE_FACTOR]
-        runs = [run({**p, name: xi}) for xi in x]
+        runs = [run({**p, name: xi}, on) for xi in x]
         for _ in range(2):
             order = np.argsort([r[0] for r in runs])[:3]
             xs, qs = np.array(x)[order], np.array([runs[i][0] for i in order])
@@ -299,11 +307,21 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
             if not np.isfinite(xv) or np.min(np.abs(np.array(x) - xv)) < 1e-3 * v0:
                 break
             x.append(xv)
-            runs.append(run({**p, name: xv}))
+            runs.append(run({**p, name: xv}, on))
             if xs.min() <= xv <= xs.max():
                 break
         i = int(np.argmin([r[0] for r in runs]))
-        return float(x[i]), runs[i]
+        if not rest or runs[i][0] >= FAILED:
+            return float(x[i]), runs[i]
+        # the value chosen on the profile's bundles, the other fitting bundles run once with it
+        best_p = {**p, name: float(x[i])}
+        try:
+            f = {**runs[i][2], **features_for(best_p, rest)}
+        except (RuntimeError, ValueError) as e:
+            failures.append(f"{best_p}: {e}")
+            return float(x[i]), (FAILED, FAILED, {})
+        q, g = score(f)
+        return float(x[i]), ((q if np.isfinite(q) else FAILED), g, f)
 
     def objective(u: np.ndarray) -> float:
         key = tuple(np.round(np.clip(u, 0, 1), 6))

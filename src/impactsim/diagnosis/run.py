@@ -218,11 +218,12 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             try:
                 fit_on, kept = acting(set(eff.rigs) | refit_rigs, fit_b)
                 hold_on, kept_h = acting(set(eff.rigs) | refit_rigs, hold)
-                # only a calibrated value can have absorbed the effect (effects.PROFILE_FACTOR)
+                # only a calibrated value can have absorbed the effect (effects.PROFILE_FACTOR);
+                # it is re-calibrated on the calibrate bundles with the effect on
                 prof = (eff.profile, float(base_params[eff.profile])) if eff.profile in base_params else None
-                res = fit_effect(eff, lambda p: simulate(p, fit_on), measured, metas, fit_on, base_params,
-                                 max_evaluations=budget(fit_on), noise_abs=noise, refit=refit,
-                                 sigma=sigma_base, profile=prof)
+                res = fit_effect(eff, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
+                                 base_params, max_evaluations=budget(fit_on), noise_abs=noise, refit=refit,
+                                 sigma=sigma_base, profile=prof, profile_bundles=case.calibrate)
                 sims = simulate({**base_params, eff.flag: 1.0, **res.parameters}, hold_on)
                 feats, segs = {**kept, **kept_h, **res.features}, {}
                 for b, (t, sig) in sims.items():
