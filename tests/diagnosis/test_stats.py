@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from impactsim.diagnosis.effects import rank_candidates
 from impactsim.diagnosis.localisation import localise
+from impactsim.diagnosis.ranking import rank_candidates
 from impactsim.diagnosis.search import grid_search
 from impactsim.diagnosis.stats import REL_MODEL, delta_chi2, measured_replicates, sigmas, standard_errors
 
-from .test_effects import side
+from .sides import side
 
 HOLD = ["h1", "h2"]
 

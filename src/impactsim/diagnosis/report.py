@@ -104,7 +104,7 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                 "gap_holdout_before": _num(r.gap_holdout_before),
                 "gap_holdout_after": _num(r.gap_holdout_after),
                 "reduction": _num(r.reduction),
-                # beyond the spec: the significance statistics (effects.RULE)
+                # beyond the spec: the significance statistics (ranking.RULE)
                 **{k: (_num(getattr(r, k)) if k != "significant" and k != "within_margin"
                        else bool(getattr(r, k)))
                    for k in RANK_EXTRA if hasattr(r, k)}})

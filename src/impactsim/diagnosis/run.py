@@ -18,22 +18,12 @@ from ..atomic import write_text
 from ..measurement import MeasurementError, read_case
 from ..measurement.case import Case
 from . import figures, report
-from .effects import (
-    CONTROL,
-    EFFECTS,
-    MIN_DELTA_CHI2,
-    MIN_FRACTION,
-    RULE,
-    SIGNATURE_ROWS,
-    SIGNATURES,
-    fit_effect,
-    rank_candidates,
-    refit_space,
-    signature_mask,
-)
+from .effects import CONTROL, EFFECTS, SIGNATURE_ROWS, SIGNATURES, refit_space, signature_mask
 from .features import DESCRIPTIONS, Features
+from .fit import fit_effect
 from .localisation import gap, heatmap, localise
 from .pipeline import SIGNALS, bundle_features, simulated_features
+from .ranking import MIN_DELTA_CHI2, MIN_FRACTION, RULE, rank_candidates
 from .segmentation import Segmentation
 from .simulation import BundleRun, FmuSimulator, SimulationError, fmu_defaults
 from .stats import sigmas
@@ -218,7 +208,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             try:
                 fit_on, kept = acting(set(eff.rigs) | refit_rigs, fit_b)
                 hold_on, kept_h = acting(set(eff.rigs) | refit_rigs, hold)
-                # only a calibrated value can have absorbed the effect (effects.PROFILE_FACTOR);
+                # only a calibrated value can have absorbed the effect (fit.PROFILE_FACTOR);
                 # it is re-calibrated on the calibrate bundles with the effect on
                 prof = (eff.profile, float(base_params[eff.profile])) if eff.profile in base_params else None
                 res = fit_effect(eff, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,

@@ -1,7 +1,7 @@
 """Simulated counterparts of measurement bundles: the project's combined FMUs (tool + rig) run
 through fmpy Co-Simulation, one run per bundle, returned as signals named like bundle columns.
 
-This is the `simulate(params)` that `effects.fit_effect` and the diagnosis use; the calibration
+This is the `simulate(params)` that `fit.fit_effect` and the diagnosis use; the calibration
 issue's engine can replace it (anything with the same call signature)."""
 
 from __future__ import annotations

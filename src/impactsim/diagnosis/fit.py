@@ -1,0 +1,199 @@
+"""Fitting a candidate effect's own parameters through a `simulate` callable.
+
+The diagnosis does not know how simulations are run; it is given
+
+    simulate(params: Mapping[str, float]) -> Mapping[str, tuple[t, signals]]
+
+which runs the (calibrated) base model with the FMU parameters `params` (effect flags as 0/1 and
+the effect's own parameters, names as in modelica/README.md) for every bundle it is asked about
+and returns per bundle name the time vector and the signals named like the bundle's columns
+(torque_Nm, preload_N, thread_torque_Nm). `fit_effect` turns the simulated signals into features
+with the same measurement chain and rules as the measurement and minimises the gap over the
+fitting bundles (calibrate + diagnose), never looking at the holdout bundles.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from ..measurement.bundle import BundleMeta
+from .effects import CONTROL, Effect
+from .features import Features
+from .localisation import localise
+from .pipeline import simulated_features
+from .search import grid_search
+from .stats import excess_gap, sigmas
+
+# Why profile: a sagging battery slows the motor over the calibrate bundle as a stronger motor
+# droop does, and the calibration, which has no sag, took the droop (motor.d_m 0.00067 against
+# the true 0.0012 on the project's own sag case); a socket clearance lowers and widens the pulse
+# as a softer socket does (socket.k 12600 against 15000); an edge contact takes energy out of
+# the jaw impact as more jaw damping does (jaws.c 0.43 against 0.30). With the calibrated value
+# held, the true magnitude then overshoots and the candidate loses to the base. A grid over the
+# magnitude with the parameter held, then over the parameter, only walks along one side of that
+# diagonal valley; re-fitting the parameter at every magnitude (profile) follows it.
+PROFILE_FACTOR = 1.5  # profile points: calibrated value x {1/f, 1, f}, then the parabola's vertex
+PROFILE_RANGE = 4.0  # the vertex stays within calibrated value x [1/r, r]
+
+
+Signals = tuple[np.ndarray, Mapping[str, np.ndarray]]
+Simulate = Callable[[Mapping[str, float]], Mapping[str, Signals]]
+
+
+@dataclass
+class FitResult:
+    effect: str
+    parameters: dict[str, float]
+    gap_fit: float  # excess gap G (stats.py) on the fitting bundles
+    evaluations: int
+    features: dict[str, Features] = field(default_factory=dict)
+    chi2_per_row: float = float("nan")  # the minimised objective
+
+
+def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str, Features],
+               metas: Mapping[str, BundleMeta], fit_bundles: Sequence[str], base: Mapping[str, float],
+               *, max_evaluations: int = 8, noise_abs: Mapping[str, Mapping[str, float]] | None = None,
+               seed: int = 0, refit: Mapping[str, tuple[float, float, float]] | None = None,
+               sigma: Mapping[str, pd.Series] | None = None,
+               profile: tuple[str, float] | None = None,
+               profile_bundles: Sequence[str] | None = None) -> FitResult:
+    """Fit `effect`'s own parameters on `fit_bundles` by minimising chi² / N (stats.py) with the
+    bounded grid search of search.py (first parameter = the effect's magnitude: a grid over its
+    range, then the second, then parabolic refinements); `effect=None` evaluates the base model
+    once. `refit` = {name: (start, lower, upper)}: base parameters (log scale) fitted too, held at
+    `start` (the control's values) while the effect's own parameters are gridded and refined
+    only with budget left; with `effect=None` that is the control fit (CONTROL), gridded from the
+    start (the base value is one of the grid points). `sigma`: the per-row sigma, from the base
+    simulation (stats.sigmas) so that no candidate is judged by its own noise; None: from the
+    measurement alone. `simulate` must return at least the fitting bundles; `noise_abs[bundle]`
+    gives the simulated signals the measured noise floor (see measurement_chain). `profile` =
+    (name, calibrated value): a base parameter re-fitted (PROFILE_FACTOR points and a parabola's
+    vertex) at every point the search evaluates, on `profile_bundles` (the calibrate bundles: it
+    re-does the base calibration of that parameter with the effect on; None: all fitting
+    bundles), after which the other fitting bundles run once with the chosen value; `simulate`
+    is then also called as simulate(params, bundles)."""
+    sig = sigma if sigma is not None else sigmas(measured, {})
+
+    def features_for(params: Mapping[str, float], bundles: Sequence[str] | None = None
+                     ) -> dict[str, Features]:
+        out = simulate(params) if bundles is None else simulate(params, bundles)
+        return {b: simulated_features(*out[b], metas[b], seed=seed,
+                                      noise_abs=(noise_abs or {}).get(b))[1]
+                for b in (fit_bundles if bundles is None else bundles) if b in out}
+
+    def score(f: Mapping[str, Features], bundles: Sequence[str] | None = None) -> tuple[float, float]:
+        t = localise({b: measured[b] for b in (bundles or fit_bundles) if b in measured}, f, sig)
+        z = t.z_se.to_numpy(dtype=float)
+        z = z[np.isfinite(z)]
+        return (float(np.mean(z * z)) if z.size else np.nan), excess_gap(z)
+
+    refit = dict(refit or {})
+    if effect is None and not refit:
+        f = features_for(dict(base))
+        q, g = score(f)
+        return FitResult("base", {}, g, 1, f, q)
+    own = dict(effect.parameters) if effect is not None else {}
+    names = list(own) + list(refit)
+    # a scale-like parameter (positive range spanning a decade or more: stiffnesses, widths,
+    # forces) and the re-fitted base parameters in log; a magnitude from 0 (rise, sag, clearance,
+    # peak factor) on a square-root scale, value = lower + (upper - lower) u²: its range reaches
+    # 5-10x the typical value, so a linear 5-point grid put its first non-zero point at 2-4x a
+    # true sag (12.9 V/kJ against a grid step of 50) and the fit stayed at 0
+    is_log = np.array([lo_ > 0 and hi_ >= 10 * lo_ for _, lo_, hi_ in own.values()] + [True] * len(refit))
+    is_sq = np.array([lo_ == 0 for _, lo_, _ in own.values()] + [False] * len(refit))
+    bounds = [own[n] for n in own] + [refit[n] for n in refit]
+    lo = np.array([np.log(b[1]) if lg else b[1] for b, lg in zip(bounds, is_log)])
+    hi = np.array([np.log(b[2]) if lg else b[2] for b, lg in zip(bounds, is_log)])
+    start = np.array([np.log(b[0]) if lg else b[0] for b, lg in zip(bounds, is_log)])
+    x0 = (start - lo) / (hi - lo)
+    x0 = np.where(is_sq, np.sqrt(np.clip(x0, 0, 1)), x0)
+    cache: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]] = {}
+    failures: list[str] = []
+
+    def params_of(u: np.ndarray) -> dict[str, float]:
+        p = dict(base)
+        if effect is not None:
+            p[effect.flag] = 1.0
+        uc = np.clip(u, 0, 1)
+        v = lo + np.where(is_sq, uc * uc, uc) * (hi - lo)
+        p.update({n: float(np.exp(x) if lg else x) for n, x, lg in zip(names, v, is_log)})
+        return p
+
+    profiled: dict[tuple[float, ...], float] = {}  # search point -> best profile value
+
+    def run(p: dict[str, float], bundles: Sequence[str] | None = None
+            ) -> tuple[float, float, dict[str, Features]]:
+        try:
+            f = features_for(p, bundles)
+        except (RuntimeError, ValueError) as e:  # a corner of the box the model cannot run
+            failures.append(f"{p}: {e}")
+            return FAILED, FAILED, {}
+        q, g = score(f, bundles)
+        return (q if np.isfinite(q) else FAILED), g, f
+
+    on = [b for b in (profile_bundles or []) if b in fit_bundles] or None  # the profile's bundles
+    rest = [b for b in fit_bundles if on and b not in on]
+
+    def profile_run(p: dict[str, float]) -> tuple[float, tuple[float, float, dict[str, Features]]]:
+        """The profile parameter's best value at p and that run (comment at PROFILE_FACTOR):
+        three points, then the vertex of the parabola through the best three, once more if the
+        first vertex lay outside the points (the calibration's value can be 2x off)."""
+        name, v0 = profile
+        x = [v0 / PROFILE_FACTOR, v0, v0 * PROFILE_FACTOR]
+        runs = [run({**p, name: xi}, on) for xi in x]
+        for _ in range(2):
+            order = np.argsort([r[0] for r in runs])[:3]
+            xs, qs = np.array(x)[order], np.array([runs[i][0] for i in order])
+            if np.any(qs >= FAILED) or np.ptp(xs) <= 0:
+                break
+            a, b, _ = np.polyfit(xs, qs, 2)  # chi² is near quadratic in the value, not its log
+            xv = float(np.clip(-b / (2 * a), v0 / PROFILE_RANGE, v0 * PROFILE_RANGE)) if a > 0 else np.nan
+            if not np.isfinite(xv) or np.min(np.abs(np.array(x) - xv)) < 1e-3 * v0:
+                break
+            x.append(xv)
+            runs.append(run({**p, name: xv}, on))
+            if xs.min() <= xv <= xs.max():
+                break
+        i = int(np.argmin([r[0] for r in runs]))
+        if not rest or runs[i][0] >= FAILED:
+            return float(x[i]), runs[i]
+        # the value chosen on the profile's bundles, the other fitting bundles run once with it
+        best_p = {**p, name: float(x[i])}
+        try:
+            f = {**runs[i][2], **features_for(best_p, rest)}
+        except (RuntimeError, ValueError) as e:
+            failures.append(f"{best_p}: {e}")
+            return float(x[i]), (FAILED, FAILED, {})
+        q, g = score(f)
+        return float(x[i]), ((q if np.isfinite(q) else FAILED), g, f)
+
+    def objective(u: np.ndarray) -> float:
+        key = tuple(np.round(np.clip(u, 0, 1), 6))
+        if key not in cache:
+            if profile is None:
+                cache[key] = run(params_of(np.array(key)))
+            else:
+                profiled[key], cache[key] = profile_run(params_of(np.array(key)))
+        return cache[key][0]
+
+    # the control grids its base parameters; a candidate its own, the base ones held at the
+    # control's values unless budget is left
+    _, _, nfev = grid_search(objective, x0, max(1, max_evaluations), pinned=[False] * len(own)
+                             + [True] * len(refit), grid_dims=len(own) or len(refit))
+    best = min(cache.items(), key=lambda kv: kv[1][0])
+    label = effect.name if effect is not None else CONTROL
+    if best[1][0] >= FAILED:
+        raise ValueError(f"{label}: every fit evaluation failed, e.g. {failures[0]}")
+    u = np.array(best[0])
+    p = params_of(u)
+    out = {n: p[n] for n in names}
+    if profile is not None:
+        out[profile[0]] = profiled[best[0]]
+    return FitResult(label, out, best[1][1], int(nfev), best[1][2], best[1][0])
+
+
+FAILED = 1e12  # objective of a simulation that failed: worse than any real chi² / N

@@ -1,0 +1,147 @@
+"""Which unmodelled effect: the ranking of the fitted candidates and its significance rule.
+
+Significance rule (`rank_candidates`, statistics in stats.py). Every row's sigma comes from the
+measurement and the *base* simulation, fixed for all candidates. "Before" is the base model, or,
+when base parameters are re-fitted (BASE_REFIT), the control that re-fits only those. A candidate
+is credited only where its physics is expected to show: delta chi² = chi²_before - chi²_after
+over the holdout rows of its SIGNATURE_ROWS (the spec's "where it should show", as features),
+finite on both sides, with its sampling distribution by a bootstrap over the measured impacts
+only (simulations fixed; a censored row keeps its bounded point z). A candidate is *significant*
+if the lower `alpha` quantile (5 %) of that credited delta chi² is at least MIN_DELTA_CHI2 and at
+least MIN_FRACTION of the before-model's chi² on those rows (the spec's "explains a significant
+part of the gap": a real effect explains much of the gap where it acts, a candidate nibbling at
+a structural mismatch 2 % of it), the before-model's chi² on those rows exceeds the upper
+`alpha` quantile of chi² with N degrees of freedom (there is a gap beyond noise where it acts),
+and it does not make the holdout as a whole worse (delta chi² over all holdout rows > 0).
+
+Why credit only the signature: data from another simulator or a real tool never fit the base
+exactly (examples: chi²/N of 35-50 on the holdout), and any candidate with a free parameter
+absorbs some of that structural mismatch somewhere, e.g. the anvil's torsion mode narrowing
+the bolted joint's thread-torque pulse. Counting that as evidence names an effect for a case
+without one; scaling the threshold with the misfit (the Birge ratio, tried) also hides a real
+effect, whose own signal is part of the misfit. An effect that is really there improves the
+rows where its physics acts.
+
+The ranking lists significant candidates first, each group by credited delta chi²; the verdict
+is the first candidate if it is significant, else `none`. A runner-up is *within the margin* of
+the best if the lower `alpha` quantile of the paired bootstrap difference of their chi² over
+the holdout rows of both signatures together is <= 0 (`_margin`: both on the same rows); the
+report flags such ambiguity. The reported gaps are the excess gap G of
+stats.py over all rows and reduction = 1 - G_after / G_before.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from .effects import EFFECTS, SIGNATURE_ROWS, signature_mask
+from .features import Features
+from .localisation import gap, localise
+from .stats import delta_chi2, measured_replicates, reduction, sigmas
+
+
+@dataclass
+class Ranking:
+    table: pd.DataFrame  # one row per candidate, best first
+    verdict: str
+    rule: str
+    boot: pd.DataFrame  # bootstrap reductions, one column per candidate
+
+
+MIN_DELTA_CHI2 = 10.0  # a real effect explains at least this much chi² beyond resampling ...
+MIN_FRACTION = 0.1  # ... and at least this part of the chi² on its signature rows
+
+
+def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Features],
+                    candidates: Mapping[str, Mapping[str, Features]], *, diagnose: Sequence[str],
+                    holdout: Sequence[str], parameters: Mapping[str, Mapping[str, float]] | None = None,
+                    n_boot: int = 200, alpha: float = 0.05, min_delta_chi2: float = MIN_DELTA_CHI2,
+                    min_fraction: float = MIN_FRACTION, seed: int = 0,
+                    control: Mapping[str, Features] | None = None,
+                    sigma: Mapping[str, pd.Series] | None = None) -> Ranking:
+    """Rank candidate effects by their credited holdout delta chi²; see the module docstring for
+    the rule. `base` and every `candidates[name]` map bundle names (diagnose + holdout) to the
+    simulated features of the base model and of the base model + that effect (fitted).
+    `control`: the features of the base-re-fit-only control (BASE_REFIT); when given it replaces
+    `base` as the "before" of every gap, chi² and reduction, so a candidate is credited only for
+    what its own physics adds to the same re-fit freedom. `sigma`: per-row sigma (stats.sigmas);
+    None: from `base` (never from a candidate or the control)."""
+    sig = sigma if sigma is not None else sigmas(measured, base)
+    ref = control if control is not None else base
+    holdout = [b for b in holdout if b in measured and b in ref]
+    t0 = localise(measured, ref, sig)
+    gd0, gh0 = gap(t0, diagnose), gap(t0, holdout)
+    # one set of measured resamples for every candidate: paired replicates
+    reps = {b: measured_replicates(measured[b], seed, n_boot) for b in holdout}
+    rows, boots, tables = [], {}, {}
+    for name, feats in candidates.items():
+        t1 = tables[name] = localise(measured, feats, sig)
+        gh1, gd1 = gap(t1, holdout), gap(t1, diagnose)
+        total = delta_chi2(measured, t0, t1, reps, holdout)
+        dc = delta_chi2(measured, t0[signature_mask(t0, name)], t1[signature_mask(t1, name)], reps, holdout)
+        boots[name] = dc["boot"]
+        lower = float(np.quantile(dc["boot"], alpha)) if n_boot and dc["n_rows"] else np.nan
+        crit = float(stats.chi2.ppf(1 - alpha, dc["n_rows"])) if dc["n_rows"] else np.inf
+        threshold = max(min_delta_chi2, min_fraction * dc["chi2_before"])
+        eff = EFFECTS.get(name)
+        rows.append({"effect": name, "key_element": eff.key_element if eff else "",
+                     "parameters": dict((parameters or {}).get(name, {})),
+                     "gap_diagnose_before": gd0, "gap_diagnose_after": gd1,
+                     "gap_holdout_before": gh0, "gap_holdout_after": gh1, "reduction": reduction(gh0, gh1),
+                     "chi2_holdout_before": total["chi2_before"], "chi2_holdout_after": total["chi2_after"],
+                     "n_rows_holdout": total["n_rows"], "delta_chi2": total["delta_chi2"],
+                     "n_rows_signature": dc["n_rows"], "chi2_signature_before": dc["chi2_before"],
+                     "chi2_critical": crit, "delta_chi2_signature": dc["delta_chi2"],
+                     "delta_chi2_lower": lower, "delta_chi2_threshold": threshold,
+                     "significant": bool(lower >= threshold and dc["chi2_before"] > crit
+                                         and total["delta_chi2"] > 0)})
+    table = pd.DataFrame(rows)
+    boot = pd.DataFrame(boots)
+    rule = RULE.format(alpha=alpha, min_delta_chi2=min_delta_chi2, min_fraction=min_fraction)
+    if table.empty:
+        return Ranking(table, "none", rule, boot)
+    # significant candidates first, each group by credited delta chi²: the first row is "the best"
+    table = table.sort_values(["significant", "delta_chi2_signature"], ascending=[False, False],
+                              na_position="last").reset_index(drop=True)
+    best = table.effect.iloc[0]
+    # ambiguity is about the verdict: with none significant there is no best to be close to
+    table["within_margin"] = [bool(n != best and bool(table.significant.iloc[0])
+                                   and _margin(measured, tables[best], tables[n], best, n, reps, holdout,
+                                               alpha) <= 0) for n in table.effect]
+    verdict = str(best) if bool(table.significant.iloc[0]) else "none"
+    return Ranking(table, verdict, rule, boot)
+
+
+def _margin(measured: Mapping[str, Features], t_best: pd.DataFrame, t_other: pd.DataFrame, best: str,
+            other: str, reps: Mapping[str, np.ndarray], holdout: Sequence[str], alpha: float) -> float:
+    """Lower `alpha` quantile of chi²(other) - chi²(best) over the holdout rows in the union of
+    both signatures, paired bootstrap. Both are judged on the same rows: comparing each one's own
+    credited delta chi² let a Stribeck fit to friction-rising-with-preload data tie with the
+    truth by improving the one row the two signatures share, while it did nothing on the
+    truth's other rows."""
+    rows = SIGNATURE_ROWS.get(best, frozenset()) | SIGNATURE_ROWS.get(other, frozenset())
+
+    def on(t: pd.DataFrame) -> pd.DataFrame:
+        return t[[(s, f) in rows for s, f in zip(t.state, t.feature)]] if rows else t
+
+    d = delta_chi2(measured, on(t_other), on(t_best), reps, holdout)
+    return float(np.quantile(d["boot"], alpha)) if d["n_rows"] and len(d["boot"]) else np.nan
+
+
+RULE = ("credited delta chi² = chi²_before - chi²_after over the holdout rows where the candidate's "
+        "physics is expected to show (its signature features, listed with the ranking; z in standard "
+        "errors, sigma from the base simulation), bootstrap over the measured impacts only (impact "
+        "cycles of every holdout bundle resampled with replacement, simulations fixed): a candidate is "
+        "significant if the {alpha:.0%} quantile of its credited delta chi² is at least "
+        "{min_delta_chi2:g} and at least {min_fraction:.0%} of chi²_before on those rows (it explains a "
+        "significant part of the gap where it acts), chi²_before on those rows exceeds the {alpha:.0%} "
+        "upper quantile of chi² with N (rows) degrees of freedom (a gap beyond noise where it acts) and "
+        "its delta chi² over all holdout rows is positive (it does not make the holdout worse); "
+        "candidates ranked by credited delta chi², the verdict is the best significant one, else none; "
+        "a runner-up is within the margin of the best if the {alpha:.0%} quantile of the paired "
+        "difference of their chi² over the holdout rows of both signatures together is <= 0")
