@@ -123,3 +123,17 @@ def test_grid_search_two_parameters_within_budget_and_pinned_start() -> None:
     seen.clear()
     grid_search(f, [0.37, 0.5], 5, pinned=[True, False])
     assert seen[0][0] == pytest.approx(0.37) or any(p[0] == pytest.approx(0.37) for p in seen[:5])
+
+
+def test_grid_search_follows_a_diagonal_valley() -> None:
+    """Two parameters that trade one against the other: the minimum (0.62, 0.35) lies in a valley
+    along (1, 1), 60x steeper across it. One-parameter steps from the grid's best point zigzag
+    and end 0.18-0.2 away with 12 or 18 evaluations; the quadratic surrogate step of the plane
+    lands on it."""
+    def f(x: np.ndarray) -> float:
+        a, b = x[0] - 0.62, x[1] - 0.35
+        return float((a + b) ** 2 + 60 * (a - b) ** 2 + 0.5 * a ** 4)
+
+    for budget in (12, 18):
+        x, v, n = grid_search(f, [0.2, 0.5], budget)
+        assert n <= budget and np.linalg.norm(x - [0.62, 0.35]) < 0.01 and v < 1e-3

@@ -8,9 +8,16 @@ range) jump to one side, and a minimiser at the far side gets clipped at the edg
    start values (a `pinned` start value replaces the grid point nearest to it, so the start, e.g.
    the base value, is always among the points);
 2. 3 points on the second parameter, the first at its best grid value;
-3. with budget left: parabolic refinements, one parameter at a time (the vertex of the parabola
+3. with two parameters gridded and budget left: one probe off both lines (a quarter range from
+   the best towards the lower side of each line), then a step to the minimum of a quadratic
+   fitted to the best points of the plane (`_Search.surrogate`). Effects with two parameters
+   trade one against the other (a thread friction rising by less, but reaching its level at a
+   lower preload): their minimum lies in a diagonal valley, along which one-parameter steps
+   only zigzag; the TFP fit stalled at chi²/N 0.70 that way, against 0.46 at the truth;
+4. with budget left: parabolic refinements, one parameter at a time (the vertex of the parabola
    through the best point and its neighbours on that line, kept inside their bracket); a
-   parameter without points on the line first gets two probes a quarter range either side.
+   parameter without points on the line first gets two probes a quarter range either side;
+   with two gridded parameters each round starts with a surrogate step.
 
 With fewer evaluations the grids shrink (at least 2 points on the first parameter).
 """
@@ -59,6 +66,49 @@ class _Search:
                if all(k[i] == b[i] for i in range(b.size) if i != d) and np.isfinite(v)]
         pts.sort()
         return np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
+
+    def off_axis(self, dims: tuple[int, int]) -> None:
+        """One point off both lines through the best: a quarter range towards the lower side of
+        each line (the side of its better neighbour), so that a quadratic fit sees the cross term."""
+        x = self.best.copy()
+        for d in dims:
+            u, v = self.line(d)
+            j = int(np.argmin(np.abs(u - x[d]))) if u.size else 0
+            nb = [k for k in (j - 1, j + 1) if 0 <= k < u.size]
+            side = np.sign(u[min(nb, key=lambda k: v[k])] - u[j]) if nb else (1.0 if x[d] < 0.5 else -1.0)
+            x[d] = np.clip(x[d] + 0.25 * (side or 1.0), 0, 1)
+        self.eval(x)
+
+    def surrogate(self, dims: tuple[int, int]) -> bool:
+        """One step to the minimum of a quadratic in `dims` fitted to the (up to 8) best points
+        that agree with the best in the other coordinates, at most 0.3 of the range long; False
+        if the fit is not identifiable or not convex, or proposes a point already seen."""
+        b = np.round(self.best, 6)
+        same = [i for i in range(b.size) if i not in dims]
+        pts = sorted(((k, v) for k, v in self.seen.items()
+                      if np.isfinite(v) and all(k[i] == b[i] for i in same)), key=lambda kv: kv[1])[:8]
+        if len(pts) < 6:
+            return False
+        du = np.array([[k[d] - b[d] for d in dims] for k, _ in pts])
+        y = np.array([v for _, v in pts])
+        a = np.column_stack([np.ones(len(pts)), du[:, 0], du[:, 1], du[:, 0] ** 2, du[:, 1] ** 2,
+                             du[:, 0] * du[:, 1]])
+        if np.linalg.matrix_rank(a) < 6:
+            return False
+        c = np.linalg.lstsq(a, y, rcond=None)[0]
+        hess = np.array([[2 * c[3], c[5]], [c[5], 2 * c[4]]])
+        if np.any(np.linalg.eigvalsh(hess) <= 0):
+            return False
+        step = -np.linalg.solve(hess, c[1:3])
+        if np.linalg.norm(step) > 0.3:
+            step *= 0.3 / np.linalg.norm(step)
+        x = self.best.copy()
+        x[list(dims)] = np.clip(b[list(dims)] + step, 0, 1)
+        near = min(np.linalg.norm(np.array(k)[list(dims)] - x[list(dims)]) for k in self.seen)
+        if tuple(np.round(x, 6)) in self.seen or near < 1e-3:
+            return False
+        self.eval(x)
+        return True
 
     def refine(self, d: int) -> bool:
         """One parabolic step on coordinate d; False if it proposes nothing new."""
@@ -119,9 +169,15 @@ def grid_search(f: Objective, x0: Sequence[float], budget: int,
                 x = s.best.copy()
                 x[1] = u
                 s.eval(x)
+        plane = (0, 1) if n_grid > 1 else None
+        if plane and s.left() > 1:
+            s.off_axis(plane)
         stalled = 0
         d = 0
         while s.left() > 0 and stalled < x0.size:
+            if plane and d == 0 and s.left() > 0 and s.surrogate(plane):
+                stalled = 0
+                continue
             stalled = 0 if s.refine(d) else stalled + 1
             d = (d + 1) % x0.size
     bk = tuple(np.round(s.best, 6))
