@@ -337,10 +337,15 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
                    "only for what its own physics adds to the re-fitted base.</p>")
         sections.append(("Which: candidate effects", ctl + report._table(ranking[cols])
                          + "<p>What each candidate is expected to change:</p>" + report._table(sig)
-                         + "<p>Parameters fitted on calibrate + diagnose bundles only:</p>"
+                         + "<p>Parameters fitted on calibrate + diagnose bundles only. A base "
+                         "parameter the calibration bends to absorb a candidate's effect on the calibrate "
+                         "bundles (a sagging battery looks like a stronger motor droop) is re-calibrated "
+                         "there with the effect on, at every fitted value of the effect (last column; "
+                         "only if the calibration fitted it):</p>"
                          + report._table(pd.DataFrame(
-                             [(r.effect, r.parameters) for r in ranking.itertuples()],
-                             columns=["effect", "fitted parameters"]))))
+                             [(r.effect, r.parameters, EFFECTS[r.effect].profile or "")
+                              for r in ranking.itertuples()],
+                             columns=["effect", "fitted parameters", "re-calibrated with the effect on"]))))
         figs.append(("How far: gap before and after", figures.gap_figure(out_dir / "gaps.png", ranking),
                      "Excess gap G per bundle set (How to read this); dashed/dotted lines: the base model."))
         best = str(ranking.effect.iloc[0])
