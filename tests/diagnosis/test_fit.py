@@ -155,6 +155,10 @@ def test_a_calibrated_parameter_that_absorbed_the_effect_is_profiled() -> None:
     assert prof.parameters["motor.sag_V_per_kJ"] == pytest.approx(50.0, abs=8.0)
     assert prof.parameters["tool.k"] == pytest.approx(1e4, rel=0.04)
     assert prof.chi2_per_row < 0.5 * held.chi2_per_row
+    # the magnitude-0 point the ranking also judges it against: no sag, k re-calibrated to the
+    # sagged train's mean peak
+    assert held.reference is None and prof.reference["motor.sag_V_per_kJ"] == 0.0
+    assert prof.reference["tool.k"] == pytest.approx(0.90625e4, rel=0.03) and prof.reference_features
 
     # as in a diagnosis: k re-calibrated on the calibrate bundle (d1) with the sag on, the other
     # fitting bundle (d2, a faster tool) run once per search point with the k chosen there

@@ -115,3 +115,21 @@ def test_the_margin_compares_two_candidates_on_the_same_rows(sides, monkeypatch)
     assert np.quantile(r.boot["A"] - r.boot["B"], 0.05) <= 0
     # ... but not on the same rows
     assert not t.loc["B", "within_margin"]
+
+
+def test_a_recalibrated_candidate_must_beat_itself_at_magnitude_zero(sides) -> None:
+    """A profiled candidate at magnitude 0 is the control with one base parameter fitted again:
+    when that alone already explains the gap (its magnitude-0 point matches the measurement as
+    well as the fitted candidate), the candidate earns nothing, though against the control it
+    would be significant; with a magnitude-0 point like the base it keeps its verdict."""
+    kw = dict(diagnose=["d1"], holdout=["h1", "h2"], n_boot=100)
+    cands = {"battery_sag": sides["sag"]}
+    twin = side(0.5, 0.0, 700)  # another realisation of the sagged model
+    same = rank_candidates(sides["meas_sag"], sides["base"], cands, references={"battery_sag": twin}, **kw)
+    row = same.table.iloc[0]
+    assert row.delta_chi2_lower >= row.delta_chi2_threshold  # against the control alone: significant
+    assert same.verdict == "none" and not row.significant and row.delta_chi2_lower_vs_recalibrated < 10
+    kept = rank_candidates(sides["meas_sag"], sides["base"], cands, references={"battery_sag": sides["base"]},
+                           **kw)
+    assert kept.verdict == "battery_sag"
+    assert kept.table.iloc[0].delta_chi2_lower_vs_recalibrated == pytest.approx(row.delta_chi2_lower)

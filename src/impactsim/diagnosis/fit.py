@@ -52,6 +52,10 @@ class FitResult:
     evaluations: int
     features: dict[str, Features] = field(default_factory=dict)
     chi2_per_row: float = float("nan")  # the minimised objective
+    # profiled fits: the magnitude-0 point with its own re-calibrated base parameter, what the
+    # effect is judged against besides the control (ranking.py); parameters and fit features
+    reference: dict[str, float] | None = None
+    reference_features: dict[str, Features] = field(default_factory=dict)
 
 
 def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str, Features],
@@ -191,9 +195,16 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     u = np.array(best[0])
     p = params_of(u)
     out = {n: p[n] for n in names}
+    ref, ref_f = None, {}
     if profile is not None:
         out[profile[0]] = profiled[best[0]]
-    return FitResult(label, out, best[1][1], int(nfev), best[1][2], best[1][0])
+        # the grid's first point: magnitude 0 (the effect's lower bound, its base law), the rest
+        # at their starts; a profiled candidate re-calibrates a base parameter there too
+        zero = tuple(np.round(np.clip(np.where(np.arange(x0.size) == 0, 0.0, x0), 0, 1), 6))
+        if zero in profiled and cache[zero][0] < FAILED:
+            pz = params_of(np.array(zero))
+            ref, ref_f = {**{n: pz[n] for n in names}, profile[0]: profiled[zero]}, cache[zero][2]
+    return FitResult(label, out, best[1][1], int(nfev), best[1][2], best[1][0], ref, ref_f)
 
 
 FAILED = 1e12  # objective of a simulation that failed: worse than any real chi² / N

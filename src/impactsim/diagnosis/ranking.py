@@ -12,7 +12,11 @@ least MIN_FRACTION of the before-model's chi² on those rows (the spec's "explai
 part of the gap": a real effect explains much of the gap where it acts, a candidate nibbling at
 a structural mismatch 2 % of it), the before-model's chi² on those rows exceeds the upper
 `alpha` quantile of chi² with N degrees of freedom (there is a gap beyond noise where it acts),
-and it does not make the holdout as a whole worse (delta chi² over all holdout rows > 0).
+and it does not make the holdout as a whole worse (delta chi² over all holdout rows > 0). A
+candidate that re-calibrates a base parameter with its effect on (fit.py, profile) has a freedom
+the control lacks: at magnitude 0 it is the control with that parameter fitted again by another
+objective, which on ex_none alone won the verdict (battery_sag at sag 0, motor.d_m 0.00131
+against the calibration's 0.00197). It must pass the same test against that magnitude-0 point.
 
 Why credit only the signature: data from another simulator or a real tool never fit the base
 exactly (examples: chi²/N of 35-50 on the holdout), and any candidate with a free parameter
@@ -63,14 +67,18 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
                     n_boot: int = 200, alpha: float = 0.05, min_delta_chi2: float = MIN_DELTA_CHI2,
                     min_fraction: float = MIN_FRACTION, seed: int = 0,
                     control: Mapping[str, Features] | None = None,
-                    sigma: Mapping[str, pd.Series] | None = None) -> Ranking:
+                    sigma: Mapping[str, pd.Series] | None = None,
+                    references: Mapping[str, Mapping[str, Features]] | None = None) -> Ranking:
     """Rank candidate effects by their credited holdout delta chi²; see the module docstring for
     the rule. `base` and every `candidates[name]` map bundle names (diagnose + holdout) to the
     simulated features of the base model and of the base model + that effect (fitted).
     `control`: the features of the base-re-fit-only control (BASE_REFIT); when given it replaces
     `base` as the "before" of every gap, chi² and reduction, so a candidate is credited only for
     what its own physics adds to the same re-fit freedom. `sigma`: per-row sigma (stats.sigmas);
-    None: from `base` (never from a candidate or the control)."""
+    None: from `base` (never from a candidate or the control). `references[name]`: the features
+    of a profiled candidate at magnitude 0 with its base parameter re-calibrated (fit.py); such
+    a candidate must also pass the significance test against it, so that the re-calibration,
+    which the control does not have, earns it nothing (columns *_vs_recalibrated)."""
     sig = sigma if sigma is not None else sigmas(measured, base)
     ref = control if control is not None else base
     holdout = [b for b in holdout if b in measured and b in ref]
@@ -88,6 +96,17 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
         lower = float(np.quantile(dc["boot"], alpha)) if n_boot and dc["n_rows"] else np.nan
         crit = float(stats.chi2.ppf(1 - alpha, dc["n_rows"])) if dc["n_rows"] else np.inf
         threshold = max(min_delta_chi2, min_fraction * dc["chi2_before"])
+        significant = bool(lower >= threshold and dc["chi2_before"] > crit and total["delta_chi2"] > 0)
+        vs_ref = {}
+        if references and name in references:
+            tr = localise(measured, references[name], sig)
+            dr = delta_chi2(measured, tr[signature_mask(tr, name)], t1[signature_mask(t1, name)],
+                            reps, holdout)
+            lower_r = float(np.quantile(dr["boot"], alpha)) if n_boot and dr["n_rows"] else np.nan
+            vs_ref = {"delta_chi2_signature_vs_recalibrated": dr["delta_chi2"],
+                      "delta_chi2_lower_vs_recalibrated": lower_r}
+            need = max(min_delta_chi2, min_fraction * dr["chi2_before"])
+            significant = significant and bool(lower_r >= need)
         eff = EFFECTS.get(name)
         rows.append({"effect": name, "key_element": eff.key_element if eff else "",
                      "parameters": dict((parameters or {}).get(name, {})),
@@ -97,9 +116,8 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
                      "n_rows_holdout": total["n_rows"], "delta_chi2": total["delta_chi2"],
                      "n_rows_signature": dc["n_rows"], "chi2_signature_before": dc["chi2_before"],
                      "chi2_critical": crit, "delta_chi2_signature": dc["delta_chi2"],
-                     "delta_chi2_lower": lower, "delta_chi2_threshold": threshold,
-                     "significant": bool(lower >= threshold and dc["chi2_before"] > crit
-                                         and total["delta_chi2"] > 0)})
+                     "delta_chi2_lower": lower, "delta_chi2_threshold": threshold, **vs_ref,
+                     "significant": significant})
     table = pd.DataFrame(rows)
     boot = pd.DataFrame(boots)
     rule = RULE.format(alpha=alpha, min_delta_chi2=min_delta_chi2, min_fraction=min_fraction)
@@ -141,7 +159,9 @@ RULE = ("credited delta chi² = chi²_before - chi²_after over the holdout rows
         "{min_delta_chi2:g} and at least {min_fraction:.0%} of chi²_before on those rows (it explains a "
         "significant part of the gap where it acts), chi²_before on those rows exceeds the {alpha:.0%} "
         "upper quantile of chi² with N (rows) degrees of freedom (a gap beyond noise where it acts) and "
-        "its delta chi² over all holdout rows is positive (it does not make the holdout worse); "
+        "its delta chi² over all holdout rows is positive (it does not make the holdout worse); a "
+        "candidate that re-calibrates a base parameter with its effect on must pass the same test "
+        "against itself at magnitude 0 with that parameter re-calibrated; "
         "candidates ranked by credited delta chi², the verdict is the best significant one, else none; "
         "a runner-up is within the margin of the best if the {alpha:.0%} quantile of the paired "
         "difference of their chi² over the holdout rows of both signatures together is <= 0")

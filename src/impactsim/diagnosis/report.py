@@ -21,7 +21,8 @@ STATES = {"1", "2", "3a", "3b", "3c", "4", "5", "6a", "6b", "cycle", "tightening
 SETS = ("calibrate", "diagnose", "holdout")
 RANK_EXTRA = ("chi2_holdout_before", "chi2_holdout_after", "n_rows_holdout", "delta_chi2", "n_rows_signature",
               "chi2_signature_before", "delta_chi2_signature", "delta_chi2_lower", "delta_chi2_threshold",
-              "chi2_critical", "significant", "within_margin")
+              "chi2_critical", "delta_chi2_signature_vs_recalibrated", "delta_chi2_lower_vs_recalibrated",
+              "significant", "within_margin")
 GAP_DEFINITION = (
     "gap of a bundle set = sqrt(max(chi²/N - 1, 0)), chi² = sum over its N (bundle, state, feature) "
     "rows of z_se², z_se = (simulated - measured) / sigma, sigma² = se_measured² + se_base² + "

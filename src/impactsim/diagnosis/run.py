@@ -218,19 +218,28 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 feats, segs = {**kept, **kept_h, **res.features}, {}
                 for b, (t, sig) in sims.items():
                     segs[b], feats[b] = simulated_features(t, sig, metas[b], noise_abs=noise[b])
-                return name, (feats, res.parameters, segs)
+                ref = None
+                if res.reference is not None:  # the magnitude-0 point of a profiled fit (ranking.py)
+                    ref = {**kept, **kept_h, **res.reference_features}
+                    zero = simulate({**base_params, eff.flag: 1.0, **res.reference}, hold_on)
+                    for b, (t, sig) in zero.items():
+                        ref[b] = simulated_features(t, sig, metas[b], noise_abs=noise[b])[1]
+                return name, (feats, res.parameters, segs, ref)
             except (SimulationError, ValueError) as e:
                 return name, f"{name}: fit failed: {e}"
 
+        refs: dict[str, dict[str, Features]] = {}
         for name, out in _parallel(try_one, names, workers, progress):
             if isinstance(out, str):
                 missing.append(out)
             else:
-                cands[name], params[name], csegs[name] = out
+                cands[name], params[name], csegs[name], ref = out
+                if ref is not None:
+                    refs[name] = ref
         if cands:
             rk = rank_candidates(measured, base, cands, diagnose=case.diagnose, holdout=hold,
                                  parameters=params, n_boot=n_boot, sigma=sigma_base,
-                                 control=control["features"] if control else None)
+                                 control=control["features"] if control else None, references=refs)
             ranking, verdict = rk.table, rk.verdict
             cand_tables = {n: localise(measured, f, sigma_base) for n, f in cands.items()}
             if control:
@@ -315,8 +324,8 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
         cols = ["effect", "key_element", "gap_diagnose_before", "gap_diagnose_after", "gap_holdout_before",
                 "gap_holdout_after", "reduction", "chi2_holdout_before", "chi2_holdout_after",
                 "delta_chi2", "delta_chi2_signature", "delta_chi2_lower", "delta_chi2_threshold",
-                "chi2_critical", "significant",
-                "within_margin"]
+                "chi2_critical", "delta_chi2_lower_vs_recalibrated", "significant", "within_margin"]
+        cols = [c for c in cols if c in ranking.columns]
         sig = pd.DataFrame([(n, EFFECTS[n].key_element, SIGNATURES[n],
                              ", ".join(f"{s}/{f}" for s, f in sorted(SIGNATURE_ROWS[n])))
                             for n in ranking.effect],
