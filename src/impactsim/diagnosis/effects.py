@@ -90,21 +90,22 @@ SIGNATURES = {
     "hand_reaction": "recoil and re-acceleration phases (states 4-5), low-frequency modulation of peaks",
 }
 
-# ... and as the (state, feature) rows a candidate is credited with (significance rule above).
-# TFP: the trends over the tightening, and the static thread torque per newton of preload, which
-# a friction rising with preload raises (on the project's own TFP case that row carries nearly
-# all of the effect; the trends stay within 1.1 standard errors). Stribeck acts where the bolt
-# starts to turn and creeps: the thread-torque shape of the impact and the same static row. The
-# two share that row; what tells them apart is the rest of each signature (a TFP fit to Stribeck
-# data is credited 125 against Stribeck's 172 on ex_stribeck). A feature for the friction while
-# the bolt slides fast (Stribeck: base value, TFP: raised) would separate them cleanly.
+# ... and as the (state, feature) rows a candidate is credited with (significance rule in
+# ranking.py), each the spec's words and nothing else. TFP: the two trends over the tightening
+# the spec names. Stribeck acts where the bolt starts to turn and where it sticks and creeps
+# ("stick-slip"): the thread-torque shape of the impact and the static thread torque per newton
+# of preload between impacts (state 5). A friction rising with preload raises that static row
+# too, and in the project's model at the benchmark's magnitudes it is nearly all TFP shows; but
+# it is not where the spec says TFP shows, and crediting TFP with it (tried) made the two tie on
+# it: ex_stribeck then went to TFP (135.5 against 135.1), with TFP's own rows worse. A feature
+# for the friction while the bolt slides fast (Stribeck: base value, TFP: raised) would give TFP
+# evidence of its own.
 # Backlash: "delayed torque rise" includes how the rise ends: the clearance closes at speed, a
 # secondary impact that steps the torque up, which shows as energy above 5 kHz within the pulse
 # (on the project's own backlash case that row carries 121 of its 163 holdout delta chi²; the
 # 10-90 % rise time alone barely moves).
 SIGNATURE_ROWS: dict[str, frozenset[tuple[str, str]]] = {k: frozenset(v) for k, v in {
-    "thread_friction_preload": [("tightening", "thread_peak_trend"), ("tightening", "gain_trend"),
-                                ("5", "static_thread_slope")],
+    "thread_friction_preload": [("tightening", "thread_peak_trend"), ("tightening", "gain_trend")],
     "battery_sag": [("cycle", "peak_trend"), ("cycle", "interval_trend"), ("3c", "peak_torque"),
                     ("cycle", "impact_interval")],
     "socket_backlash": [("3c", "rise_time"), ("3c", "peak_torque"), ("3c", "pulse_duration"),
