@@ -17,6 +17,19 @@ from .sides import BUNDLES, FS, side
 from .synth import train
 
 
+def flat_at_the_sagged_mean() -> dict:
+    """Constant peaks at the mean of the sagged trains of `side(0.5, ...)`: the level right, the
+    trend not."""
+    flat = {}
+    for i, (b, dt) in enumerate(BUNDLES.items()):
+        n = int(0.4 / dt)
+        peaks = 200.0 * (1 - 0.5 * 0.5 * n * dt) + 8.0 * np.random.default_rng(700 + i).standard_normal(n)
+        t, sig = train(n=n, interval=dt, fs=FS, peaks=peaks)
+        sig["torque_Nm"] = sig["torque_Nm"] + np.random.default_rng(710 + i).normal(0, 1.5, t.size)
+        flat[b] = compute_features(segment(t, sig, "hopkinson_bar"), FS, seed=700)
+    return flat
+
+
 def test_known_effect_gets_the_verdict(sides) -> None:
     r = rank_candidates(sides["meas_sag"], sides["base"],
                         {"battery_sag": sides["sag"], "anvil_torsion_mode": sides["ring"],
@@ -100,13 +113,7 @@ def test_the_margin_compares_two_candidates_on_the_same_rows(sides, monkeypatch)
     peak = ("3c", "peak_torque")
     monkeypatch.setitem(effects.SIGNATURE_ROWS, "A", frozenset({peak, ("cycle", "peak_trend")}))
     monkeypatch.setitem(effects.SIGNATURE_ROWS, "B", frozenset({peak, ("3c", "impulse")}))
-    flat = {}
-    for i, (b, dt) in enumerate(BUNDLES.items()):
-        n = int(0.4 / dt)
-        peaks = 200.0 * (1 - 0.5 * 0.5 * n * dt) + 8.0 * np.random.default_rng(700 + i).standard_normal(n)
-        t, sig = train(n=n, interval=dt, fs=FS, peaks=peaks)
-        sig["torque_Nm"] = sig["torque_Nm"] + np.random.default_rng(710 + i).normal(0, 1.5, t.size)
-        flat[b] = compute_features(segment(t, sig, "hopkinson_bar"), FS, seed=700)
+    flat = flat_at_the_sagged_mean()
     r = rank_candidates(sides["meas_sag"], sides["base"], {"A": sides["sag"], "B": flat},
                         diagnose=["d1"], holdout=["h1", "h2"], n_boot=200)
     t = r.table.set_index("effect")
@@ -133,3 +140,22 @@ def test_a_recalibrated_candidate_must_beat_itself_at_magnitude_zero(sides) -> N
                            **kw)
     assert kept.verdict == "battery_sag"
     assert kept.table.iloc[0].delta_chi2_lower_vs_recalibrated == pytest.approx(row.delta_chi2_lower)
+
+
+def test_significant_candidates_are_ranked_over_the_whole_holdout(sides, monkeypatch) -> None:
+    """Two significant candidates: `B` (constant peaks at the measured mean) is credited more on
+    its own rows than `A` (the falling peaks, the truth) on its, but over the whole holdout A
+    explains far more. Credited sums over different rows do not rank one against the other; the
+    holdout as a whole does."""
+    from impactsim.diagnosis import effects
+
+    monkeypatch.setitem(effects.SIGNATURE_ROWS, "A", frozenset({("cycle", "peak_trend")}))
+    monkeypatch.setitem(effects.SIGNATURE_ROWS, "B", frozenset({("3c", "peak_torque"), ("3c", "impulse")}))
+    flat = flat_at_the_sagged_mean()
+    r = rank_candidates(sides["meas_sag"], sides["base"], {"A": sides["sag"], "B": flat},
+                        diagnose=["d1"], holdout=["h1", "h2"], n_boot=200)
+    t = r.table.set_index("effect")
+    assert t.significant.all()
+    assert t.loc["B", "delta_chi2_signature"] > t.loc["A", "delta_chi2_signature"]
+    assert t.loc["A", "delta_chi2"] > t.loc["B", "delta_chi2"]
+    assert r.verdict == "A" and list(r.table.effect) == ["A", "B"]

@@ -31,8 +31,9 @@ without one; scaling the threshold with the misfit (the Birge ratio, tried) also
 effect, whose own signal is part of the misfit. An effect that is really there improves the
 rows where its physics acts.
 
-The ranking lists significant candidates first, each group by credited delta chi²; the verdict
-is the first candidate if it is significant, else `none`. A runner-up is *within the margin* of
+The ranking lists significant candidates first, by their delta chi² over all holdout rows (the
+holdout gap reduction), then the others by credited delta chi²; the verdict is the first
+candidate if it is significant, else `none`. A runner-up is *within the margin* of
 the best if the lower `alpha` quantile of the paired bootstrap difference of their chi² over
 the holdout rows of both signatures together is <= 0 (`_margin`: both on the same rows); the
 report flags such ambiguity. The reported gaps are the excess gap G of
@@ -129,9 +130,14 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
     rule = RULE.format(alpha=alpha, min_delta_chi2=min_delta_chi2, min_fraction=min_fraction)
     if table.empty:
         return Ranking(table, "none", rule, boot)
-    # significant candidates first, each group by credited delta chi²: the first row is "the best"
-    table = table.sort_values(["significant", "delta_chi2_signature"], ascending=[False, False],
-                              na_position="last").reset_index(drop=True)
+    # significant candidates first, by their delta chi² over all holdout rows (the holdout gap
+    # reduction); the others by credited delta chi². Credited values are sums over different
+    # rows and do not rank two effects against each other: on the project's anvil case the
+    # edge-contact fit was credited 460 on its rows and the torsion mode 404 on its, while over
+    # the whole holdout they explained 423 and 988
+    table["_order"] = np.where(table.significant, table.delta_chi2, table.delta_chi2_signature)
+    table = table.sort_values(["significant", "_order"], ascending=[False, False],
+                              na_position="last").drop(columns="_order").reset_index(drop=True)
     best = table.effect.iloc[0]
     # ambiguity is about the verdict: with none significant there is no best to be close to
     table["within_margin"] = [bool(n != best and bool(table.significant.iloc[0])
@@ -169,6 +175,7 @@ RULE = ("credited delta chi² = chi²_before - chi²_after over the holdout rows
         "candidate that re-calibrates a base parameter with its effect on must also improve on itself "
         "at magnitude 0 with that parameter re-calibrated, by a credited delta chi² of at least "
         "{min_delta_chi2:g} with its {alpha:.0%} quantile above 0; "
-        "candidates ranked by credited delta chi², the verdict is the best significant one, else none; "
+        "significant candidates ranked by delta chi² over all holdout rows, the others after them by "
+        "credited delta chi²; the verdict is the best significant one, else none; "
         "a runner-up is within the margin of the best if the {alpha:.0%} quantile of the paired "
         "difference of their chi² over the holdout rows of both signatures together is <= 0")
