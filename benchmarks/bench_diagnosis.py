@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+from impactsim.atomic import write_text
 from impactsim.diagnosis.base_calibration import BaseCalibrator
 from impactsim.diagnosis.effects import EFFECTS
 from impactsim.diagnosis.generator import generate_case
@@ -53,11 +54,15 @@ def main(argv: list[str] | None = None) -> int:
             generate_case(case, None if truth == "none" else truth, seed=1000 + every.index(truth),
                           duration_scale=a.duration_scale)
         t_gen = time.perf_counter() - t0
+        timing = out / "bench_timing.json"
         if not (out / "diagnosis.json").exists():
             cal = None if a.no_calibrate else BaseCalibrator(max_nfev=a.calibration_evaluations)
             diagnose(case, out, effects=cands, max_evaluations=a.max_evaluations, n_boot=a.boot,
                      calibrator=cal)
-        t_diag = time.perf_counter() - t0 - t_gen
+            t_diag = time.perf_counter() - t0 - t_gen
+            write_text(timing, json.dumps({"diagnose_s": t_diag}))
+        else:  # resumed: the time of the run that made it, if it was recorded
+            t_diag = json.loads(timing.read_text())["diagnose_s"] if timing.exists() else None
         d = json.loads((out / "diagnosis.json").read_text())
         rank = {r["effect"]: r for r in d["ranking"]}
         rows.append({"truth": truth, "verdict": d["verdict"], "correct": d["verdict"] == truth,
@@ -70,7 +75,8 @@ def main(argv: list[str] | None = None) -> int:
                      "gap": d["baseline"]["gap"], "base_parameters": d["baseline"]["parameters"],
                      "generate_s": t_gen, "diagnose_s": t_diag,
                      "missing": d["missing"]})
-        print(f"{truth:>24s} -> {d['verdict']:<24s} ({t_diag:.0f} s)", flush=True)
+        took = f"{t_diag:.0f} s" if t_diag is not None else "resumed, not timed"
+        print(f"{truth:>24s} -> {d['verdict']:<24s} ({took})", flush=True)
     result = {"truths": truths, "candidates": cands, "duration_scale": a.duration_scale,
               "max_evaluations": a.max_evaluations, "calibrated_base": not a.no_calibrate, "cases": rows,
               "confusion": {r["truth"]: r["verdict"] for r in rows},
