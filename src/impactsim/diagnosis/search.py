@@ -13,7 +13,8 @@ range) jump to one side, and a minimiser at the far side gets clipped at the edg
    fitted to the best points of the plane (`_Search.surrogate`). Effects with two parameters
    trade one against the other (a thread friction rising by less, but reaching its level at a
    lower preload): their minimum lies in a diagonal valley, along which one-parameter steps
-   only zigzag; the TFP fit stalled at chi²/N 0.70 that way, against 0.46 at the truth;
+   only zigzag (a TFP fit stalled at chi²/N 0.70 that way and reaches 0.47 with it, 0.46 at the
+   truth; from other start values it still stalls: the valley is curved);
 4. with budget left: parabolic refinements, one parameter at a time (the vertex of the parabola
    through the best point and its neighbours on that line, kept inside their bracket); a
    parameter without points on the line first gets two probes a quarter range either side;
