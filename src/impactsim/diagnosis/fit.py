@@ -129,6 +129,11 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
     profiled: dict[tuple[float, ...], float] = {}  # search point -> best profile value
 
+    def scored(f: dict[str, Features], bundles: Sequence[str] | None = None
+               ) -> tuple[float, float, dict[str, Features]]:
+        q, g = score(f, bundles)
+        return (q if np.isfinite(q) else FAILED), g, f
+
     def run(p: dict[str, float], bundles: Sequence[str] | None = None
             ) -> tuple[float, float, dict[str, Features]]:
         try:
@@ -136,8 +141,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         except (RuntimeError, ValueError) as e:  # a corner of the box the model cannot run
             failures.append(f"{p}: {e}")
             return FAILED, FAILED, {}
-        q, g = score(f, bundles)
-        return (q if np.isfinite(q) else FAILED), g, f
+        return scored(f, bundles)
 
     on = [b for b in (profile_bundles or []) if b in fit_bundles] or None  # the profile's bundles
     rest = [b for b in fit_bundles if on and b not in on]
@@ -166,14 +170,10 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         if not rest or runs[i][0] >= FAILED:
             return float(x[i]), runs[i]
         # the value chosen on the profile's bundles, the other fitting bundles run once with it
-        best_p = {**p, name: float(x[i])}
-        try:
-            f = {**runs[i][2], **features_for(best_p, rest)}
-        except (RuntimeError, ValueError) as e:
-            failures.append(f"{best_p}: {e}")
+        q_rest, _, f_rest = run({**p, name: float(x[i])}, rest)
+        if q_rest >= FAILED:
             return float(x[i]), (FAILED, FAILED, {})
-        q, g = score(f)
-        return float(x[i]), ((q if np.isfinite(q) else FAILED), g, f)
+        return float(x[i]), scored({**runs[i][2], **f_rest})
 
     def objective(u: np.ndarray) -> float:
         key = tuple(np.round(np.clip(u, 0, 1), 6))

@@ -180,6 +180,14 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             saves, e.g. 3x for an effect of the bolted rig alone."""
             return max(1, max_evaluations * len(fit_b) // max(1, len(fit_on)))
 
+        def holdout_run(params: Mapping[str, float], bundles: list[str]
+                        ) -> tuple[dict[str, Segmentation], dict[str, Features]]:
+            """Segmentations and features of the holdout `bundles` simulated with `params`."""
+            segs, feats = {}, {}
+            for b, (t, sig) in simulate(params, bundles).items():
+                segs[b], feats[b] = simulated_features(t, sig, metas[b], noise_abs=noise[b])
+            return segs, feats
+
         refit_rigs = {k.split(":", 1)[0] for k in refit}
         if refit:
             # the control first: the same base re-fit, no effect; candidates start from its values
@@ -190,11 +198,9 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 res0 = fit_effect(None, lambda p: simulate(p, fit_on), measured, metas, fit_on, base_params,
                                   max_evaluations=budget(fit_on), noise_abs=noise, refit=refit,
                                   sigma=sigma_base)
-                feats0 = {**kept, **kept_h, **res0.features}
-                for b, (t, sig) in simulate({**base_params, **res0.parameters}, hold_on).items():
-                    csegs.setdefault(CONTROL, {})[b], feats0[b] = simulated_features(
-                        t, sig, metas[b], noise_abs=noise[b])
-                control = {"parameters": res0.parameters, "features": feats0}
+                csegs[CONTROL], hold_f = holdout_run({**base_params, **res0.parameters}, hold_on)
+                control = {"parameters": res0.parameters,
+                           "features": {**kept, **kept_h, **res0.features, **hold_f}}
                 refit = {n: (res0.parameters[n], lo, hi) for n, (_, lo, hi) in refit.items()}
             except (SimulationError, ValueError) as e:
                 missing.append(f"base re-fit control failed ({e}): candidates fitted without base re-fit")
@@ -214,16 +220,12 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 res = fit_effect(eff, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
                                  base_params, max_evaluations=budget(fit_on), noise_abs=noise, refit=refit,
                                  sigma=sigma_base, profile=prof, profile_bundles=case.calibrate)
-                sims = simulate({**base_params, eff.flag: 1.0, **res.parameters}, hold_on)
-                feats, segs = {**kept, **kept_h, **res.features}, {}
-                for b, (t, sig) in sims.items():
-                    segs[b], feats[b] = simulated_features(t, sig, metas[b], noise_abs=noise[b])
+                segs, hold_f = holdout_run({**base_params, eff.flag: 1.0, **res.parameters}, hold_on)
+                feats = {**kept, **kept_h, **res.features, **hold_f}
                 ref = None
                 if res.reference is not None:  # the magnitude-0 point of a profiled fit (ranking.py)
-                    ref = {**kept, **kept_h, **res.reference_features}
-                    zero = simulate({**base_params, eff.flag: 1.0, **res.reference}, hold_on)
-                    for b, (t, sig) in zero.items():
-                        ref[b] = simulated_features(t, sig, metas[b], noise_abs=noise[b])[1]
+                    _, zero = holdout_run({**base_params, eff.flag: 1.0, **res.reference}, hold_on)
+                    ref = {**kept, **kept_h, **res.reference_features, **zero}
                 return name, (feats, res.parameters, segs, ref)
             except (SimulationError, ValueError) as e:
                 return name, f"{name}: fit failed: {e}"
