@@ -43,8 +43,13 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in [
     Effect("head_misalignment", "WSP bolt head / washer", "bolt.head_misalignment",
            # mis_phi = 0 divides by zero in the model (phi / mis_phi): keep it strictly positive
            {"bolt.mis_phi": (0.1, 0.005, 0.5)}, ("bolted_joint",)),
+    # a hand, not a mount: operator stiffness at a pistol grip is 12-17 N·m/rad, damping about
+    # 0.4 N·m·s/rad (modelica/README.md, Lin, Radwin & Richard 2003); the bounds allow a grip
+    # 12x stiffer. At the former bound of 1000 N·m/rad the housing (0.02 kg·m²) resonates at 36 Hz,
+    # on the impact rate itself: a fit there moved the impact interval and ranked within the margin
+    # of the jaw-edge contact on its case, as something no hand does
     Effect("hand_reaction", "C user / housing", "housing.hand_reaction",
-           {"housing.k_hand": (150.0, 20.0, 1000.0), "housing.d_hand": (2.0, 0.1, 20.0)},
+           {"housing.k_hand": (15.0, 5.0, 200.0), "housing.d_hand": (0.4, 0.05, 10.0)},
            ("hopkinson_bar", "bolted_joint")),
 ]}
 
