@@ -115,6 +115,22 @@ def test_static_thread_slope_is_the_thread_share_of_the_preload_between_impacts(
     assert ("5", "static_thread_slope") not in without.index
 
 
+@pytest.mark.parametrize("fall", [0.0, 0.1])
+def test_static_ratio_trend_is_the_fall_of_the_thread_share_with_preload(fall: float) -> None:
+    """A thread friction rising with preload makes the static share per newton fall as the
+    preload grows (share(F) = s (1 - fall F / 25 kN)); a constant share gives no trend, however
+    large. The bootstrap scatter must cover the sensor noise's effect on it."""
+    share = 1.2e-4
+    t, sig = train(fs=FS, n=24, gain=1250.0, thread=np.full(24, 120.0))
+    rng = np.random.default_rng(5)
+    f = sig["preload_N"]
+    sig["thread_torque_Nm"] = sig["thread_torque_Nm"] + share * f * (1 - fall * f / PRELOAD_LEVEL_N) \
+        + 0.5 * rng.standard_normal(t.size)
+    row = compute_features(segment(t, sig, "bolted_joint"), FS).summary.loc[("5", "static_ratio_trend")]
+    assert row.kind == "bundle" and 0 < row.scatter < 0.02
+    assert row.value == pytest.approx(-fall, abs=max(3 * row.scatter, 0.005))
+
+
 def test_a_tightening_that_ends_below_the_level_is_censored_not_dropped() -> None:
     # 12 impacts of 1250 N end at 15 kN: time and impacts to 25 kN exceed what was recorded
     s = feats("bolted_joint", n=12, gain=1250.0, thread=np.full(12, 120.0))

@@ -96,21 +96,24 @@ SIGNATURES = {
 }
 
 # ... and as the (state, feature) rows a candidate is credited with (significance rule in
-# ranking.py), each the spec's words and nothing else. TFP: the two trends over the tightening
-# the spec names. Stribeck acts where the bolt starts to turn and where it sticks and creeps
-# ("stick-slip"): the thread-torque shape of the impact and the static thread torque per newton
-# of preload between impacts (state 5). A friction rising with preload raises that static row
-# too, and in the project's model at the benchmark's magnitudes it is nearly all TFP shows; but
-# it is not where the spec says TFP shows, and crediting TFP with it (tried) made the two tie on
-# it: ex_stribeck then went to TFP (135.5 against 135.1), with TFP's own rows worse. A feature
-# for the friction while the bolt slides fast (Stribeck: base value, TFP: raised) would give TFP
-# evidence of its own.
+# ranking.py), each the spec's words and nothing else. Stribeck acts where the bolt starts to
+# turn and where it sticks and creeps ("stick-slip"): the thread-torque shape of the impact and
+# the static thread torque per newton of preload between impacts (state 5). TFP: the two trends
+# over the tightening the spec names, and the friction's rise *with preload* where the project's
+# model shows it at the benchmark's magnitudes: the static thread torque per newton falling as the
+# preload grows (static_ratio_trend; a speed-only Stribeck friction scales it alike at every
+# preload). On the own TFP case the truth reproduces the measured trend on both bolted bundles
+# (-0.105/-0.047 against -0.091/-0.040) and the control and the Stribeck fit do not (-0.06/0.00);
+# on ex_stribeck a TFP that matches the static level overshoots the trend (-0.25 against -0.15).
+# Crediting TFP with the static level itself (static_thread_slope, tried) made the two tie on it:
+# ex_stribeck then went to TFP (135.5 against 135.1).
 # Backlash: "delayed torque rise" includes how the rise ends: the clearance closes at speed, a
 # secondary impact that steps the torque up, which shows as energy above 5 kHz within the pulse
 # (on the project's own backlash case that row carries 121 of its 163 holdout delta chi²; the
 # 10-90 % rise time alone barely moves).
 SIGNATURE_ROWS: dict[str, frozenset[tuple[str, str]]] = {k: frozenset(v) for k, v in {
-    "thread_friction_preload": [("tightening", "thread_peak_trend"), ("tightening", "gain_trend")],
+    "thread_friction_preload": [("tightening", "thread_peak_trend"), ("tightening", "gain_trend"),
+                                ("5", "static_ratio_trend")],
     "battery_sag": [("cycle", "peak_trend"), ("cycle", "interval_trend"), ("3c", "peak_torque"),
                     ("cycle", "impact_interval")],
     "socket_backlash": [("3c", "rise_time"), ("3c", "peak_torque"), ("3c", "pulse_duration"),

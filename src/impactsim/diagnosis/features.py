@@ -64,6 +64,8 @@ DESCRIPTIONS: dict[tuple[str, str], tuple[str, str]] = {
     ("5", "quiet_rms"): ("N·m", "RMS torque between abatement and the next impact"),
     ("5", "static_thread_slope"): ("m", "slope of the static thread torque (median between impacts) vs "
                                         "the preload there, over the tightening"),
+    ("5", "static_ratio_trend"): ("-", "change of the static thread torque per newton of preload from 0 "
+                                       "to 25 kN, relative (fit T = aF + bF²: b/a x 25 kN)"),
     ("cycle", "impact_interval"): ("s", "time between consecutive main impacts"),
     ("cycle", "weak_per_cycle"): ("-", "weak impacts (3a, 3b) per cycle"),
     ("cycle", "peak_trend"): ("1/s", "slope of the main peaks over time / mean peak"),
@@ -282,6 +284,22 @@ def _static_thread_slope(c: _Cols) -> float:
     return _slope(c["static_preload"], c["static_thread"])
 
 
+def _static_ratio_trend(c: _Cols) -> float:
+    """How the static thread torque per newton of preload changes over the tightening. Its share
+    of the pitch torque is set by the ratio of head to thread friction (_static_thread_slope), so
+    a thread friction that rises with preload makes the share fall as the preload grows, while a
+    friction that depends on sliding speed alone (Stribeck) changes the share by the same factor
+    at every preload. A curvature of torque against preload would say the same but is free to
+    absorb a sensor offset, which makes it three times noisier: the fit goes through the origin,
+    as the static torque does at zero preload."""
+    F, T = c["static_preload"] / PRELOAD_LEVEL_N, c["static_thread"]
+    ok = np.isfinite(F) & np.isfinite(T)
+    if ok.sum() < 4:
+        return np.nan
+    (a, b), *_ = np.linalg.lstsq(np.c_[F[ok], F[ok] ** 2], T[ok], rcond=None)
+    return float(b / a) if a > 0 else np.nan
+
+
 def _start_gain_ratio(c: _Cols) -> float:
     """How the preload rise starts against how it goes on. A bearing face not square to the axis
     makes the first impacts gain little preload and the following ones the base slope (a soft,
@@ -345,6 +363,7 @@ BOLTED_BUNDLE_FEATURES: dict[tuple[str, str], tuple[Callable, Callable]] = {
     ("tightening", "time_to_preload"): (_time_to_preload, _time_to_preload_boot),
     ("tightening", "impacts_to_preload"): (_impacts_to_preload, _impacts_to_preload_boot),
     ("5", "static_thread_slope"): (_static_thread_slope,) * 2,
+    ("5", "static_ratio_trend"): (_static_ratio_trend,) * 2,
 }
 
 
@@ -385,7 +404,7 @@ def compute_features(seg: Segmentation, sample_rate_hz: float, *, seed: int = 0,
         need = {"gain_trend": "preload_gain", "thread_peak_trend": "thread_peak",
                 "start_gain_ratio": "preload_gain",
                 "time_to_preload": "preload_gain", "impacts_to_preload": "preload_gain",
-                "static_thread_slope": "static_thread"}
+                "static_thread_slope": "static_thread", "static_ratio_trend": "static_thread"}
         bundle_feats.update({k: v for k, v in BOLTED_BUNDLE_FEATURES.items() if need[k[1]] in c.columns})
     samples = []
     for state, col in wanted:
