@@ -92,6 +92,19 @@ def test_a_soft_start_of_the_preload_rise_and_its_scatter_in_order() -> None:
     assert shuffled > 2.5 * analytic
 
 
+def test_a_weak_blow_at_the_start_is_not_a_soft_start() -> None:
+    """Two blows of the first three at 60 % of the torque (impulse) gain 60 % of the preload: the
+    tool, not the joint. Per unit impulse the start is that of the base joint; the plain gain
+    ratio would read it as a soft start."""
+    base = np.linspace(1800.0, 600.0, 20)
+    strength = np.ones(20)
+    strength[[0, 2]] = 0.6
+    s = feats("bolted_joint", n=20, gain=base * strength, peaks=200.0 * strength, thread=np.full(20, 120.0))
+    ratio = s.at[("tightening", "start_gain_ratio"), "value"]
+    assert ratio == pytest.approx(np.mean(base[:3]) / np.mean(base[3:9]), rel=0.02)
+    assert np.mean((base * strength)[:3]) / np.mean(base[3:9]) < 0.8 * ratio
+
+
 def test_weak_impacts_need_three_samples_for_a_scatter() -> None:
     s = feats(n=12, weak={3: (3e-3, 40.0)})
     assert s.at[("3b", "weak_peak"), "n"] == 1 and np.isnan(s.at[("3b", "weak_peak"), "scatter"])

@@ -74,8 +74,9 @@ DESCRIPTIONS: dict[tuple[str, str], tuple[str, str]] = {
     ("tightening", "preload_gain"): ("N", "preload rise per main impact"),
     ("tightening", "gain_trend"): ("-", "slope of preload gain vs preload / mean gain x 25 kN"),
     ("tightening", "thread_peak_trend"): ("-", "slope of thread-torque maxima vs impact number / mean x n"),
-    ("tightening", "start_gain_ratio"): ("-", f"mean preload gain of the first {START_IMPACTS} main "
-                                               f"impacts / of the next {2 * START_IMPACTS}"),
+    ("tightening", "start_gain_ratio"): ("-", f"mean preload gain per unit impulse of the first "
+                                               f"{START_IMPACTS} main impacts / of the next "
+                                               f"{2 * START_IMPACTS}"),
     ("tightening", "time_to_preload"): ("s", f"first main impact to preload {PRELOAD_LEVEL_N / 1e3:g} kN"),
     ("tightening", "impacts_to_preload"): ("-", f"main impacts until preload {PRELOAD_LEVEL_N / 1e3:g} kN"),
 }
@@ -175,6 +176,7 @@ def _cycle_table(seg: Segmentation, hf: np.ndarray) -> pd.DataFrame:
         if seg.rig == "bolted_joint":
             row["preload_before"] = r.get("preload_before", np.nan)
             row["preload_gain"] = r.get("preload_after", np.nan) - r.get("preload_before", np.nan)
+            row["gain_per_impulse"] = row["preload_gain"] / r.impulse if r.impulse > 0 else np.nan
             if thr is not None:
                 tp = r.get("thread_peak", np.nan)
                 row["thread_peak"] = tp
@@ -304,8 +306,12 @@ def _start_gain_ratio(c: _Cols) -> float:
     """How the preload rise starts against how it goes on. A bearing face not square to the axis
     makes the first impacts gain little preload and the following ones the base slope (a soft,
     smooth start), while the base joint gains most at the start and less as the preload grows.
-    The gain trend over the whole tightening hardly sees it: three low gains among twenty."""
-    g = c["preload_gain"]
+    The gain trend over the whole tightening hardly sees it: three low gains among twenty.
+    Per unit of the blow's torque impulse: a weak blow gains little preload wherever it falls,
+    and on the fast bolted bundles such blows among the first made the plain gain ratio scatter
+    three times more (own head-misalignment case, holdout bj_fast: z of the control 2.4 as a
+    gain ratio, 6.7 per unit impulse, the truth within 0.3 either way)."""
+    g = c["gain_per_impulse"]
     n = START_IMPACTS
     if len(g) < 3 * n or not (np.isfinite(g[:n]).any() and np.isfinite(g[n:3 * n]).any()):
         return np.nan
@@ -402,7 +408,7 @@ def compute_features(seg: Segmentation, sample_rate_hz: float, *, seed: int = 0,
     if seg.rig == "bolted_joint":
         wanted += [f for f in BOLTED_CYCLE_FEATURES if f[1] in c.columns]
         need = {"gain_trend": "preload_gain", "thread_peak_trend": "thread_peak",
-                "start_gain_ratio": "preload_gain",
+                "start_gain_ratio": "gain_per_impulse",
                 "time_to_preload": "preload_gain", "impacts_to_preload": "preload_gain",
                 "static_thread_slope": "static_thread", "static_ratio_trend": "static_thread"}
         bundle_feats.update({k: v for k, v in BOLTED_BUNDLE_FEATURES.items() if need[k[1]] in c.columns})
@@ -431,7 +437,7 @@ def compute_features(seg: Segmentation, sample_rate_hz: float, *, seed: int = 0,
     cols = _Cols({k: c[k].to_numpy(dtype=float) for k in c.columns})
     if ("tightening", "start_gain_ratio") in bundle_feats:
         bundle_feats[("tightening", "start_gain_ratio")] = (
-            _start_gain_ratio, _in_order_boot(cols, _start_gain_ratio, "preload_gain"))
+            _start_gain_ratio, _in_order_boot(cols, _start_gain_ratio, "gain_per_impulse"))
     for (state, feat), (fn, fboot) in bundle_feats.items():
         val = float(fn(cols)) if len(c) >= 3 else np.nan
         censored = False
