@@ -391,8 +391,8 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     parameter Real w_reg(unit = "rad/s", min = 1e-9) = 0.1 "Regularisation speed of the Coulomb friction";
     parameter Real k_b(unit = "N/m", min = 0) = 2.5e8 "Axial bolt stiffness (M10 8.8, estimate)";
     parameter Real k_p(unit = "N/m", min = 0) = 5.0e8 "Axial stiffness of clamped parts and force ring (estimate)";
-    parameter Boolean thread_friction_preload = false "Effect thread_friction_preload: mu_G rises with preload to a steady level";
-    parameter Real tfp_rise(min = -1) = 0.3 "thread_friction_preload: relative rise of mu_G at high preload";
+    parameter Boolean thread_friction_preload = false "Effect thread_friction_preload: the thread friction, both of the paper's components (coefficient mu_G and viscous d_thread), rises with preload to a steady level";
+    parameter Real tfp_rise(min = -1) = 0.3 "thread_friction_preload: relative rise of the thread friction at high preload";
     parameter Real tfp_F(unit = "N", min = 1) = 1.0e4 "thread_friction_preload: preload scale of the rise";
     parameter Boolean stribeck_thread = false "Effect stribeck_thread: Stribeck peak of mu_G at low sliding speed";
     parameter Real stribeck_peak(min = 0) = 0.6 "stribeck_thread: breakaway excess of mu_G";
@@ -407,6 +407,7 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     Real w(unit = "rad/s") "Bolt angular velocity";
     Real phi_p(unit = "rad") "Effective preload rotation";
     Real F(unit = "N") "Preload";
+    Real tfp_factor "thread_friction_preload: factor on both thread friction components (1 when off)";
     Real mu_G_eff "Effective thread friction coefficient";
     Real tau_pitch(unit = "N.m") "Pitch (preload) part of the thread torque";
     Real thread_torque(unit = "N.m") "Thread torque (measured on the nut side)";
@@ -419,9 +420,10 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     w = der(phi);
     phi_p = if head_misalignment then max(phi, 0) - mis_phi * (1 - exp(-max(phi, 0) / mis_div)) else max(phi, 0);
     F = kF * phi_p;
-    mu_G_eff = mu_G * (if thread_friction_preload then 1 + tfp_rise * (1 - exp(-F / tfp_F)) else 1) * (if stribeck_thread then 1 + stribeck_peak * exp(-(w / stribeck_w) ^ 2) else 1);
+    tfp_factor = if thread_friction_preload then 1 + tfp_rise * (1 - exp(-F / tfp_F)) else 1;
+    mu_G_eff = mu_G * tfp_factor * (if stribeck_thread then 1 + stribeck_peak * exp(-(w / stribeck_w) ^ 2) else 1);
     tau_pitch = F * P / (2 * pi);
-    thread_torque = tau_pitch + F * 0.58 * d2 * mu_G_eff * tanh(w / w_reg) + d_thread * w;
+    thread_torque = tau_pitch + F * 0.58 * d2 * mu_G_eff * tanh(w / w_reg) + tfp_factor * d_thread * w;
     head_torque = F * mu_K * D_Km / 2 * tanh(w / w_reg) + d_head * w;
     tau = thread_torque + head_torque;
     flange.tau = tau;

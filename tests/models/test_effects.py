@@ -199,16 +199,22 @@ def _bolt_eval(probe: MEProbe, phi: float, w: float) -> dict[str, float]:
 
 
 def test_thread_friction_rises_with_preload(bolt_probes: dict) -> None:
-    def mu_share(probe: MEProbe, phi: float) -> tuple[float, float]:
-        y = _bolt_eval(probe, phi, 1.0)
-        pitch = y["preload"] * 1.5e-3 / (2 * math.pi)
-        return (y["thread_torque"] - pitch - 0.6) / y["preload"], y["head_torque"]
+    """Both components of the thread friction, the coefficient and the viscous part (the paper's
+    two), scale by 1 + tfp_rise (1 - exp(-F / tfp_F)) at any sliding speed: from 1 at low
+    preload towards 1.3. The head friction is untouched."""
+    base, tfp = bolt_probes[None], bolt_probes["thread_friction_preload"]
 
-    lo_b, lo_e = mu_share(bolt_probes[None], 0.03), mu_share(bolt_probes["thread_friction_preload"], 0.03)
-    hi_b, hi_e = mu_share(bolt_probes[None], 0.6), mu_share(bolt_probes["thread_friction_preload"], 0.6)
-    assert lo_b[0] == pytest.approx(hi_b[0], rel=1e-6)  # base: constant coefficient
-    assert hi_e[0] / hi_b[0] > 1.2 and lo_e[0] / lo_b[0] < 1.05  # rises towards 1 + tfp_rise
-    assert (lo_e[1], hi_e[1]) == (lo_b[1], hi_b[1])  # head friction untouched
+    def friction(probe: MEProbe, phi: float, w: float) -> tuple[float, float, float]:
+        y = _bolt_eval(probe, phi, w)
+        return y["thread_torque"] - y["preload"] * 1.5e-3 / (2 * math.pi), y["head_torque"], y["preload"]
+
+    for w in (1.0, 150.0):  # mostly Coulomb, mostly viscous (0.6 N·m·s/rad)
+        for phi in (0.03, 0.6):
+            (fb, hb, f), (fe, he, _) = friction(base, phi, w), friction(tfp, phi, w)
+            assert fe / fb == pytest.approx(1 + 0.3 * (1 - math.exp(-f / 1e4)), rel=1e-9)
+            assert he == hb
+    assert friction(tfp, 0.6, 150.0)[0] / friction(base, 0.6, 150.0)[0] > 1.2
+    assert friction(tfp, 0.03, 150.0)[0] / friction(base, 0.03, 150.0)[0] < 1.05
 
 
 def test_stribeck_peak_only_at_low_sliding_speed(bolt_probes: dict) -> None:
@@ -259,23 +265,27 @@ def test_head_misalignment_softens_the_start_of_the_preload_rise(bolt_probes: di
 
 
 def test_bolt_effects_on_the_tightening(manifest_fmus: Path) -> None:
-    """HammerOnBoltedJoint, 0.3 s: thread_friction_preload lets the preload gain per impact fall
-    faster; head_misalignment makes the first impacts gain little preload."""
+    """HammerOnBoltedJoint, 0.3 s, where diagnosis.md says the effects show:
+    thread_friction_preload makes the thread-torque maxima rise over the tightening (paper,
+    Fig. 18; the base's stay nearly constant) and the preload gain per impact fall faster;
+    head_misalignment makes the first impacts gain little preload."""
     fmu = manifest_fmus / "HammerOnBoltedJoint.fmu"
 
-    def gains(values: dict) -> np.ndarray:
+    def per_impact(values: dict) -> tuple[np.ndarray, np.ndarray]:
         r = run_cs(fmu, 0.3, BOLT_OUT, values)
-        t, F, out = r["time"], r["preload"], []
+        t, F, gain, peak = r["time"], r["preload"], [], []
         for _, q in detect_pulses(t, r["socket_tau"]).iterrows():
             a, b = np.searchsorted(t, q.t_start) - 1, min(np.searchsorted(t, q.t_end + 1e-3), len(t) - 1)
-            out.append(F[b] - F[max(a, 0)])
-        return np.array(out)
+            gain.append(F[b] - F[max(a, 0)])
+            peak.append(r["thread_torque"][max(a, 0):b].max())
+        return np.array(gain), np.array(peak)
 
-    g_base = gains({})
-    g_tfp = gains({"bolt.thread_friction_preload": True})
-    g_mis = gains({"bolt.head_misalignment": True})
+    (g_base, m_base), (g_tfp, m_tfp) = per_impact({}), per_impact({"bolt.thread_friction_preload": True})
+    g_mis, _ = per_impact({"bolt.head_misalignment": True})
     assert len(g_base) >= 8 and len(g_tfp) == len(g_base)
-    assert g_tfp[-1] / g_tfp[2] < g_base[-1] / g_base[2] - 0.005
+    assert g_tfp[-1] / g_tfp[2] < g_base[-1] / g_base[2] - 0.03
+    # measured 0.6 s: base maxima 81 -> 87 N·m, with the effect 86 -> 102 N·m
+    assert m_tfp[-1] / m_tfp[2] > m_base[-1] / m_base[2] + 0.05
     assert g_mis[0] < 0.3 * g_base[0] and g_mis[-1] > 0.9 * g_base[-1]
 
 
