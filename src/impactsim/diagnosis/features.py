@@ -355,17 +355,24 @@ def _peak_cv(c: _Cols) -> float:
     return float(np.std(p, ddof=1) / np.mean(p))  # main peaks are always finite
 
 
-# (state, feature) -> (value function, bootstrap function)
-BUNDLE_FEATURES: dict[tuple[str, str], tuple[Callable, Callable]] = {
+@dataclass(frozen=True)
+class InOrder:
+    """In place of a bootstrap function: the feature depends on the order of `column` over the
+    tightening, so its bootstrap is `_in_order_boot` on that column of the bundle's own table."""
+    column: str
+
+
+# (state, feature) -> (value function, bootstrap function or InOrder)
+BUNDLE_FEATURES: dict[tuple[str, str], tuple[Callable, Callable | InOrder]] = {
     ("cycle", "peak_trend"): (_rel_slope("t_peak", "peak_torque", lambda c: 1.0),) * 2,
     ("cycle", "interval_trend"): (_rel_slope("t_peak", "impact_interval", lambda c: 1.0),) * 2,
     ("cycle", "peak_cv"): (_peak_cv,) * 2,
 }
-BOLTED_BUNDLE_FEATURES: dict[tuple[str, str], tuple[Callable, Callable]] = {
+BOLTED_BUNDLE_FEATURES: dict[tuple[str, str], tuple[Callable, Callable | InOrder]] = {
     ("tightening", "gain_trend"):
         (_rel_slope("preload_before", "preload_gain", lambda c: PRELOAD_LEVEL_N),) * 2,
     ("tightening", "thread_peak_trend"): (_rel_slope("cycle", "thread_peak", lambda c: float(len(c))),) * 2,
-    ("tightening", "start_gain_ratio"): (_start_gain_ratio, None),  # bootstrap: _in_order_boot
+    ("tightening", "start_gain_ratio"): (_start_gain_ratio, InOrder("gain_per_impulse")),
     ("tightening", "time_to_preload"): (_time_to_preload, _time_to_preload_boot),
     ("tightening", "impacts_to_preload"): (_impacts_to_preload, _impacts_to_preload_boot),
     ("5", "static_thread_slope"): (_static_thread_slope,) * 2,
@@ -435,9 +442,8 @@ def compute_features(seg: Segmentation, sample_rate_hz: float, *, seed: int = 0,
                      "scatter": max(np.nan_to_num(std), _floor(feat, mean, sample_rate_hz, v.size))
                      if v.size >= MIN_SAMPLES else np.nan, "censored": False})
     cols = _Cols({k: c[k].to_numpy(dtype=float) for k in c.columns})
-    if ("tightening", "start_gain_ratio") in bundle_feats:
-        bundle_feats[("tightening", "start_gain_ratio")] = (
-            _start_gain_ratio, _in_order_boot(cols, _start_gain_ratio, "gain_per_impulse"))
+    bundle_feats = {k: (fn, _in_order_boot(cols, fn, b.column) if isinstance(b, InOrder) else b)
+                    for k, (fn, b) in bundle_feats.items()}
     for (state, feat), (fn, fboot) in bundle_feats.items():
         val = float(fn(cols)) if len(c) >= 3 else np.nan
         censored = False
