@@ -354,7 +354,7 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
                          "there with the effect on, at every fitted value of the effect (last column; "
                          "only if the calibration fitted it):</p>"
                          + report._table(pd.DataFrame(
-                             [(r.effect, r.parameters, EFFECTS[r.effect].profile or "")
+                             [(r.effect, r.parameters, _profiled(r.effect, r.parameters))
                               for r in ranking.itertuples()],
                              columns=["effect", "fitted parameters", "re-calibrated with the effect on"]))))
         figs.append(("How far: gap before and after", figures.gap_figure(out_dir / "gaps.png", ranking),
@@ -390,6 +390,13 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
         write_text(out_dir / "localisation.csv", loc.to_csv(index=False))
     hpath = report.write_html(out_dir / "report.html", doc, sections=sections, figures=figs)
     return Outcome(doc, jpath, hpath, missing)
+
+
+def _profiled(effect: str, fitted: Mapping[str, float]) -> str:
+    """The base parameter a candidate re-calibrated, if it did (its fitted value is then among
+    the candidate's parameters); empty where the calibration had not fitted it."""
+    name = EFFECTS[effect].profile if effect in EFFECTS else None
+    return name if name and isinstance(fitted, Mapping) and name in fitted else ""
 
 
 def _calibration_html(on: list[str], params: Mapping[str, float], cal: Mapping) -> str:
