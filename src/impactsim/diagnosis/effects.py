@@ -99,14 +99,14 @@ SIGNATURES = {
 # ranking.py), each the spec's words and nothing else. Stribeck acts where the bolt starts to
 # turn and where it sticks and creeps ("stick-slip"): the thread-torque shape of the impact and
 # the static thread torque per newton of preload between impacts (state 5). TFP: the two trends
-# over the tightening the spec names, and the friction's rise *with preload* where the project's
-# model shows it at the benchmark's magnitudes: the static thread torque per newton falling as the
-# preload grows (static_ratio_trend; a speed-only Stribeck friction scales it alike at every
-# preload). On the own TFP case the truth reproduces the measured trend on both bolted bundles
-# (-0.105/-0.047 against -0.091/-0.040) and the control and the Stribeck fit do not (-0.06/0.00);
-# on ex_stribeck a TFP that matches the static level overshoots the trend (-0.25 against -0.15).
-# Crediting TFP with the static level itself (static_thread_slope, tried) made the two tie on it:
-# ex_stribeck then went to TFP (135.5 against 135.1).
+# over the tightening the spec names, and the rise *with preload* between impacts: the static
+# thread torque per newton falls as the preload grows (static_ratio_trend), where a speed-only
+# Stribeck friction scales it alike at every preload. On the own TFP case (earlier model, the
+# rise on mu_G alone) the truth reproduced the measured trend on both bolted bundles
+# (-0.105/-0.047 against -0.091/-0.040), the control and the Stribeck fit did not (-0.06/0.00);
+# on ex_stribeck a TFP that matches the static level overshoots it (-0.25 against -0.15).
+# Crediting TFP with the static level itself (static_thread_slope, tried) made the two tie on
+# it: ex_stribeck then went to TFP (135.5 against 135.1).
 # Backlash: "delayed torque rise" includes how the rise ends: the clearance closes at speed, a
 # secondary impact that steps the torque up, which shows as energy above 5 kHz within the pulse
 # (on the project's own backlash case that row carries 121 of its 163 holdout delta chi²; the
