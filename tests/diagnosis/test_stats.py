@@ -8,7 +8,7 @@ import pytest
 
 from impactsim.diagnosis.localisation import localise
 from impactsim.diagnosis.ranking import rank_candidates
-from impactsim.diagnosis.search import grid_search
+from impactsim.diagnosis.search import NEAR, grid_search
 from impactsim.diagnosis.stats import REL_MODEL, delta_chi2, measured_replicates, sigmas, standard_errors
 
 from .sides import side
@@ -137,3 +137,33 @@ def test_grid_search_follows_a_diagonal_valley() -> None:
     for budget in (12, 18):
         x, v, n = grid_search(f, [0.2, 0.5], budget)
         assert n <= budget and np.linalg.norm(x - [0.62, 0.35]) < 0.01 and v < 1e-3
+
+
+def test_grid_search_refines_a_square_root_scale_in_the_value() -> None:
+    """A magnitude on a square-root scale (value = u²) whose chi² is quadratic in the value, steep
+    beyond the minimum (v* = 0.16, u* = 0.4): the grid's best is u = 0.5 between a worse and a
+    much worse neighbour. A parabola in u puts the vertex near the grid point; in the value it
+    lands on the minimum. The same budget without `power` ends further away."""
+    def f(x: np.ndarray) -> float:
+        return float(1.0 + 400.0 * (x[0] ** 2 - 0.16) ** 2)
+
+    x2, v2, n2 = grid_search(f, [0.2], 7, power=[2.0])
+    x1, v1, _ = grid_search(f, [0.2], 7)
+    assert n2 <= 7 and abs(x2[0] - 0.4) < 0.01 and v2 < 1.01
+    assert abs(x1[0] - 0.4) > 2 * abs(x2[0] - 0.4)
+
+
+def test_grid_search_probes_a_held_coordinate_close_by() -> None:
+    """A second, not gridded coordinate (a base parameter at the control's optimum 0.5) is probed
+    NEAR either side once the gridded one has converged, not a quarter range: a quarter range
+    away the chi² is 100x worse."""
+    seen = []
+
+    def f(x: np.ndarray) -> float:
+        seen.append(tuple(x))
+        return float((x[0] - 0.3) ** 2 + 1000 * (x[1] - 0.5) ** 2)
+
+    grid_search(f, [0.2, 0.5], 16, pinned=[False, True], grid_dims=1)
+    held = {round(p[1], 6) for p in seen}
+    assert {0.5 - NEAR, 0.5 + NEAR} <= held and max(abs(h - 0.5) for h in held) <= NEAR + 1e-9
+    assert all(p[1] == 0.5 for p in seen[:5])  # the gridded coordinate first

@@ -187,7 +187,8 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     # the control grids its base parameters; a candidate its own, the base ones held at the
     # control's values unless budget is left
     _, _, nfev = grid_search(objective, x0, max(1, max_evaluations), pinned=[False] * len(own)
-                             + [True] * len(refit), grid_dims=len(own) or len(refit))
+                             + [True] * len(refit), grid_dims=len(own) or len(refit),
+                             power=np.where(is_sq, 2.0, 1.0))
     best = min(cache.items(), key=lambda kv: kv[1][0])
     label = effect.name if effect is not None else CONTROL
     if best[1][0] >= FAILED:

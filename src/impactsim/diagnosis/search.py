@@ -15,10 +15,19 @@ range) jump to one side, and a minimiser at the far side gets clipped at the edg
    lower preload): their minimum lies in a diagonal valley, along which one-parameter steps
    only zigzag (a TFP fit stalled at chi²/N 0.70 that way and reaches 0.47 with it, 0.46 at the
    truth; from other start values it still stalls: the valley is curved);
-4. with budget left: parabolic refinements, one parameter at a time (the vertex of the parabola
-   through the best point and its neighbours on that line, kept inside their bracket); a
-   parameter without points on the line first gets two probes a quarter range either side;
+4. with budget left: parabolic refinements, one parameter at a time, the gridded ones until
+   they converge, then all (the vertex of the parabola through the best point and its
+   neighbours on that line, kept inside their bracket); a parameter without points on the line
+   first gets two probes a quarter range either side (or as far as the nearest value tried
+   elsewhere; `NEAR` for one that was not gridded);
    with two gridded parameters each round starts with a surrogate step.
+
+Parabola and quadratic are fitted in the parameter's own value, not in the unit box: a
+magnitude searched on a square-root scale (`power` 2: value ~ u²) has a chi² about quadratic in
+its value (a small effect adds linearly to the features), i.e. quartic in u, and a parabola in u
+put its vertex at the grid point between two equal neighbours. On the own TFP case the grid
+(rise 0, 0.094, 0.375 at chi²/N 5.6, 1.6, 5.5) has its vertex at 0.094 in u, 0.19 in value
+(truth 0.22), and the fit went from chi²/N 1.53 to 0.44 in the same 18 evaluations.
 
 With fewer evaluations the grids shrink (at least 2 points on the first parameter).
 """
@@ -31,6 +40,10 @@ import numpy as np
 
 Objective = Callable[[np.ndarray], float]
 TOL = 0.02  # a bracket this narrow (of the unit range) is converged
+# first probes of a coordinate held at an optimum of its own (a re-fitted base parameter at the
+# control's value): a quarter range, in log scale a factor 2.4 in the bolt-head inertia, raised a
+# TFP fit's chi²/N from 0.44 to 28-105 with three of its 18 evaluations
+NEAR = 0.05
 
 
 def _grid(n: int, start: float, pinned: bool) -> np.ndarray:
@@ -41,8 +54,9 @@ def _grid(n: int, start: float, pinned: bool) -> np.ndarray:
 
 
 class _Search:
-    def __init__(self, f: Objective, x0: np.ndarray, budget: int) -> None:
+    def __init__(self, f: Objective, x0: np.ndarray, budget: int, power: np.ndarray | None = None) -> None:
         self.f, self.budget = f, budget
+        self.power = np.ones(np.size(x0)) if power is None else np.asarray(power, dtype=float)
         self.best = np.clip(np.asarray(x0, dtype=float), 0, 1)
         self.seen: dict[tuple[float, ...], float] = {}
 
@@ -90,7 +104,9 @@ class _Search:
                       if np.isfinite(v) and all(k[i] == b[i] for i in same)), key=lambda kv: kv[1])[:8]
         if len(pts) < 6:
             return False
-        du = np.array([[k[d] - b[d] for d in dims] for k, _ in pts])
+        pw = self.power[list(dims)]
+        tb = b[list(dims)] ** pw
+        du = np.array([[k[d] ** self.power[d] for d in dims] for k, _ in pts]) - tb
         y = np.array([v for _, v in pts])
         a = np.column_stack([np.ones(len(pts)), du[:, 0], du[:, 1], du[:, 0] ** 2, du[:, 1] ** 2,
                              du[:, 0] * du[:, 1]])
@@ -100,7 +116,8 @@ class _Search:
         hess = np.array([[2 * c[3], c[5]], [c[5], 2 * c[4]]])
         if np.any(np.linalg.eigvalsh(hess) <= 0):
             return False
-        step = -np.linalg.solve(hess, c[1:3])
+        t_new = np.clip(tb - np.linalg.solve(hess, c[1:3]), 0, 1)
+        step = t_new ** (1 / pw) - b[list(dims)]
         if np.linalg.norm(step) > 0.3:
             step *= 0.3 / np.linalg.norm(step)
         x = self.best.copy()
@@ -111,11 +128,17 @@ class _Search:
         self.eval(x)
         return True
 
-    def refine(self, d: int) -> bool:
-        """One parabolic step on coordinate d; False if it proposes nothing new."""
+    def refine(self, d: int, probe: float = 0.25) -> bool:
+        """One parabolic step on coordinate d (first probes `probe` either side if the line has
+        fewer than 3 points); False if it proposes nothing new."""
         u, v = self.line(d)
         if u.size < 3:
-            for step in (-0.25, 0.25):
+            # no further than the nearest value this coordinate was tried at anywhere: after a
+            # surrogate step the best lies between earlier points, and a quarter range either
+            # side of it probes where the grid already showed a high chi²
+            tried = [abs(k[d] - self.best[d]) for k in self.seen if abs(k[d] - self.best[d]) > 1e-6]
+            probe = min(probe, max(NEAR, min(tried))) if tried else probe
+            for step in (-probe, probe):
                 x = self.best.copy()
                 x[d] = np.clip(x[d] + step, 0, 1)
                 self.eval(x)
@@ -125,11 +148,14 @@ class _Search:
         j = int(np.argmin(v))
         i = int(np.clip(j, 1, u.size - 2))
         (a, b, c), (fa, fb, fc) = u[i - 1:i + 2], v[i - 1:i + 2]
-        curv = ((fc - fb) / (c - b) - (fb - fa) / (b - a)) / (c - a)
+        pw = self.power[d]
+        ta, tb, tc = a ** pw, b ** pw, c ** pw  # the parabola in the parameter's value
+        curv = ((fc - fb) / (tc - tb) - (fb - fa) / (tb - ta)) / (tc - ta)
         x_new = np.nan
         if curv > 0:
-            x_new = b - 0.5 * ((b - a) ** 2 * (fb - fc) - (b - c) ** 2 * (fb - fa)) / (
-                (b - a) * (fb - fc) - (b - c) * (fb - fa))
+            t_new = tb - 0.5 * ((tb - ta) ** 2 * (fb - fc) - (tb - tc) ** 2 * (fb - fa)) / (
+                (tb - ta) * (fb - fc) - (tb - tc) * (fb - fa))
+            x_new = t_new ** (1 / pw) if t_new >= 0 else np.nan
         if not (np.isfinite(x_new) and a <= x_new <= c):
             # not convex or vertex outside: halve the step from the best towards its better neighbour
             nb = [k for k in (j - 1, j + 1) if 0 <= k < u.size]
@@ -147,13 +173,16 @@ class _Search:
 
 
 def grid_search(f: Objective, x0: Sequence[float], budget: int,
-                pinned: Sequence[bool] | None = None, grid_dims: int = 2) -> tuple[np.ndarray, float, int]:
+                pinned: Sequence[bool] | None = None, grid_dims: int = 2,
+                power: Sequence[float] | None = None) -> tuple[np.ndarray, float, int]:
     """Minimise `f` over the unit box with at most `budget` evaluations (module docstring).
     Coordinates from `grid_dims` on (e.g. base parameters held at a control's values) are only
-    refined with the budget left. Returns (best point, its value, evaluations)."""
+    refined with the budget left. `power`: per coordinate, the parameter's value goes as u**power
+    (2 for a magnitude on a square-root scale; default 1). Returns (best point, its value,
+    evaluations)."""
     x0 = np.clip(np.asarray(x0, dtype=float), 0, 1)
     pinned = list(pinned) if pinned is not None else [False] * x0.size
-    s = _Search(f, x0, budget)
+    s = _Search(f, x0, budget, None if power is None else np.asarray(power, dtype=float))
     if x0.size == 0:
         s.eval(x0)
     else:
@@ -173,13 +202,16 @@ def grid_search(f: Objective, x0: Sequence[float], budget: int,
         plane = (0, 1) if n_grid > 1 else None
         if plane and s.left() > 1:
             s.off_axis(plane)
-        stalled = 0
-        d = 0
-        while s.left() > 0 and stalled < x0.size:
-            if plane and d == 0 and s.left() > 0 and s.surrogate(plane):
-                stalled = 0
-                continue
-            stalled = 0 if s.refine(d) else stalled + 1
-            d = (d + 1) % x0.size
+        # the gridded coordinates until they converge, then all: the others start at an optimum
+        # of their own (the control's) and are probed close by
+        for dims in ([list(range(n_grid))] + ([list(range(x0.size))] if x0.size > n_grid else [])):
+            stalled, k = 0, 0
+            while s.left() > 0 and stalled < len(dims):
+                d = dims[k % len(dims)]
+                if plane and d == 0 and s.surrogate(plane):
+                    stalled = 0
+                    continue
+                stalled = 0 if s.refine(d, 0.25 if d < n_grid else NEAR) else stalled + 1
+                k += 1
     bk = tuple(np.round(s.best, 6))
     return s.best, s.seen.get(bk, np.inf), len(s.seen)
