@@ -96,24 +96,27 @@ SIGNATURES = {
 }
 
 # ... and as the (state, feature) rows a candidate is credited with (significance rule in
-# ranking.py), each the spec's words and nothing else. Stribeck acts where the bolt starts to
-# turn and where it sticks and creeps ("stick-slip"): the thread-torque shape of the impact and
-# the static thread torque per newton of preload between impacts (state 5). TFP: the two trends
-# over the tightening the spec names, and the rise *with preload* between impacts: the static
-# thread torque per newton falls as the preload grows (static_ratio_trend), where a speed-only
-# Stribeck friction scales it alike at every preload. On the own TFP case (earlier model, the
-# rise on mu_G alone) the truth reproduced the measured trend on both bolted bundles
-# (-0.105/-0.047 against -0.091/-0.040), the control and the Stribeck fit did not (-0.06/0.00);
-# on ex_stribeck a TFP that matches the static level overshoots it (-0.25 against -0.15).
-# Crediting TFP with the static level itself (static_thread_slope, tried) made the two tie on
-# it: ex_stribeck then went to TFP (135.5 against 135.1).
+# ranking.py): the spec's words as features, and where the effect's physics puts it beyond them.
+# Stribeck acts where the bolt starts to turn and where it sticks and creeps ("stick-slip"): the
+# thread-torque shape of the impact and the static thread torque per newton of preload between
+# impacts (state 5). TFP: the two trends over the tightening the spec names, and the static
+# thread torque too, since a friction that rises with preload is also the friction that holds
+# the bolt between impacts: its level (static_thread_slope, shared with Stribeck) and how it
+# changes with preload (static_ratio_trend: it falls as the preload grows, where a speed-only
+# Stribeck friction scales it alike at every preload). On the own TFP case's holdout bj_fast
+# the trends the spec names stay within the measured scatter (the maxima scatter with the
+# blows), and the static level carries 74 of its 81 delta chi². Sharing that row made the two
+# tie on it when TFP raised the Coulomb coefficient alone: ex_stribeck then went to TFP (135.5
+# against 135.1, ranked by credited delta chi²). TFP now raises the viscous part as well, so it
+# cannot mimic a breakaway peak without moving the thread-torque maxima, and significant
+# candidates are ranked by their delta chi² over the whole holdout.
 # Backlash: "delayed torque rise" includes how the rise ends: the clearance closes at speed, a
 # secondary impact that steps the torque up, which shows as energy above 5 kHz within the pulse
 # (on the project's own backlash case that row carries 121 of its 163 holdout delta chi²; the
 # 10-90 % rise time alone barely moves).
 SIGNATURE_ROWS: dict[str, frozenset[tuple[str, str]]] = {k: frozenset(v) for k, v in {
     "thread_friction_preload": [("tightening", "thread_peak_trend"), ("tightening", "gain_trend"),
-                                ("5", "static_ratio_trend")],
+                                ("5", "static_ratio_trend"), ("5", "static_thread_slope")],
     "battery_sag": [("cycle", "peak_trend"), ("cycle", "interval_trend"), ("3c", "peak_torque"),
                     ("cycle", "impact_interval")],
     "socket_backlash": [("3c", "rise_time"), ("3c", "peak_torque"), ("3c", "pulse_duration"),
