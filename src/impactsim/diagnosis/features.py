@@ -292,8 +292,9 @@ def _static_ratio_trend(c: _Cols) -> float:
     a thread friction that rises with preload makes the share fall as the preload grows, while a
     friction that depends on sliding speed alone (Stribeck) changes the share by the same factor
     at every preload. A curvature of torque against preload would say the same but is free to
-    absorb a sensor offset, which makes it three times noisier: the fit goes through the origin,
-    as the static torque does at zero preload."""
+    absorb a sensor offset: on the own benchmark cases it told TFP from no effect by about one
+    standard error, this fit through the origin (where the static torque is at zero preload) by
+    three to four."""
     F, T = c["static_preload"] / PRELOAD_LEVEL_N, c["static_thread"]
     ok = np.isfinite(F) & np.isfinite(T)
     if ok.sum() < 4:
