@@ -395,8 +395,8 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
 def _profiled(effect: str, fitted: Mapping[str, float]) -> str:
     """The base parameter a candidate re-calibrated, if it did (its fitted value is then among
     the candidate's parameters); empty where the calibration had not fitted it."""
-    name = EFFECTS[effect].profile if effect in EFFECTS else None
-    return name if name and isinstance(fitted, Mapping) and name in fitted else ""
+    name = EFFECTS[effect].profile
+    return name if name is not None and name in fitted else ""
 
 
 def _calibration_html(on: list[str], params: Mapping[str, float], cal: Mapping) -> str:

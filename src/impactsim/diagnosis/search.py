@@ -106,7 +106,7 @@ class _Search:
             return False
         pw = self.power[list(dims)]
         tb = b[list(dims)] ** pw
-        du = np.array([[k[d] ** self.power[d] for d in dims] for k, _ in pts]) - tb
+        du = np.array([[k[d] for d in dims] for k, _ in pts]) ** pw - tb
         y = np.array([v for _, v in pts])
         a = np.column_stack([np.ones(len(pts)), du[:, 0], du[:, 1], du[:, 0] ** 2, du[:, 1] ** 2,
                              du[:, 0] * du[:, 1]])
