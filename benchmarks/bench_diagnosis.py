@@ -6,6 +6,8 @@ benchmarks/results/diagnosis.json. Resumable: a case whose diagnosis.json exists
     .venv/bin/python benchmarks/bench_diagnosis.py                       # full (hours on 2 cores)
     .venv/bin/python benchmarks/bench_diagnosis.py --truths none,anvil_torsion_mode \
         --candidates anvil_torsion_mode,battery_sag --duration-scale 0.5 --max-evaluations 4
+    .venv/bin/python benchmarks/bench_diagnosis.py --seed 2000 --work results/bench_seed2000 \
+        --out benchmarks/results/diagnosis_seed2000.json           # a second set of cases
 """
 
 from __future__ import annotations
@@ -33,6 +35,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration-scale", type=float, default=1.0)
     p.add_argument("--max-evaluations", type=int, default=6)
     p.add_argument("--boot", type=int, default=200)
+    p.add_argument("--seed", type=int, default=1000,
+                   help="first case seed (the case of truth i gets seed + i): another set of cases, "
+                        "to see whether the verdicts hold beyond one draw of the scatter")
     p.add_argument("--no-calibrate", action="store_true", help="FMU defaults as the base")
     p.add_argument("--calibration-evaluations", type=int, default=3)
     p.add_argument("--work", type=Path, default=HERE.parent / "results" / "bench_diagnosis")
@@ -51,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         if not (case / "case.yaml").exists():
             # the seed follows the truth, not its position, so a subset run makes the same cases
-            generate_case(case, None if truth == "none" else truth, seed=1000 + every.index(truth),
+            generate_case(case, None if truth == "none" else truth, seed=a.seed + every.index(truth),
                           duration_scale=a.duration_scale)
         t_gen = time.perf_counter() - t0
         timing = out / "bench_timing.json"
