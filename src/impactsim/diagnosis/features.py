@@ -357,27 +357,36 @@ def _peak_cv(c: _Cols) -> float:
 
 
 @dataclass(frozen=True)
-class InOrder:
-    """In place of a bootstrap function: the feature depends on the order of `column` over the
-    tightening, so its bootstrap is `_in_order_boot` on that column of the bundle's own table."""
+class BundleFeature:
+    """A per-bundle feature: its value on a cycle table, the cycle-table column it is computed
+    from (a bolted bundle without that signal has no such column, and no such feature), and its
+    bootstrap on a resampled table: `boot`, or the value function itself. `in_order`: the value
+    depends on the order of `column` over the tightening (where it starts), so the bootstrap is
+    `_in_order_boot` on that column of the bundle's own table."""
+    value: Callable[[_Cols], float]
     column: str
+    boot: Callable[[_Cols], float] | None = None
+    in_order: bool = False
 
 
-# (state, feature) -> (value function, bootstrap function or InOrder)
-BUNDLE_FEATURES: dict[tuple[str, str], tuple[Callable, Callable | InOrder]] = {
-    ("cycle", "peak_trend"): (_rel_slope("t_peak", "peak_torque", lambda c: 1.0),) * 2,
-    ("cycle", "interval_trend"): (_rel_slope("t_peak", "impact_interval", lambda c: 1.0),) * 2,
-    ("cycle", "peak_cv"): (_peak_cv,) * 2,
+BUNDLE_FEATURES: dict[tuple[str, str], BundleFeature] = {
+    ("cycle", "peak_trend"): BundleFeature(_rel_slope("t_peak", "peak_torque", lambda c: 1.0), "peak_torque"),
+    ("cycle", "interval_trend"):
+        BundleFeature(_rel_slope("t_peak", "impact_interval", lambda c: 1.0), "impact_interval"),
+    ("cycle", "peak_cv"): BundleFeature(_peak_cv, "peak_torque"),
 }
-BOLTED_BUNDLE_FEATURES: dict[tuple[str, str], tuple[Callable, Callable | InOrder]] = {
+BOLTED_BUNDLE_FEATURES: dict[tuple[str, str], BundleFeature] = {
     ("tightening", "gain_trend"):
-        (_rel_slope("preload_before", "preload_gain", lambda c: PRELOAD_LEVEL_N),) * 2,
-    ("tightening", "thread_peak_trend"): (_rel_slope("cycle", "thread_peak", lambda c: float(len(c))),) * 2,
-    ("tightening", "start_gain_ratio"): (_start_gain_ratio, InOrder("gain_per_impulse")),
-    ("tightening", "time_to_preload"): (_time_to_preload, _time_to_preload_boot),
-    ("tightening", "impacts_to_preload"): (_impacts_to_preload, _impacts_to_preload_boot),
-    ("5", "static_thread_slope"): (_static_thread_slope,) * 2,
-    ("5", "static_ratio_trend"): (_static_ratio_trend,) * 2,
+        BundleFeature(_rel_slope("preload_before", "preload_gain", lambda c: PRELOAD_LEVEL_N),
+                      "preload_gain"),
+    ("tightening", "thread_peak_trend"):
+        BundleFeature(_rel_slope("cycle", "thread_peak", lambda c: float(len(c))), "thread_peak"),
+    ("tightening", "start_gain_ratio"): BundleFeature(_start_gain_ratio, "gain_per_impulse", in_order=True),
+    ("tightening", "time_to_preload"): BundleFeature(_time_to_preload, "preload_gain", _time_to_preload_boot),
+    ("tightening", "impacts_to_preload"):
+        BundleFeature(_impacts_to_preload, "preload_gain", _impacts_to_preload_boot),
+    ("5", "static_thread_slope"): BundleFeature(_static_thread_slope, "static_thread"),
+    ("5", "static_ratio_trend"): BundleFeature(_static_ratio_trend, "static_thread"),
 }
 
 
@@ -415,11 +424,8 @@ def compute_features(seg: Segmentation, sample_rate_hz: float, *, seed: int = 0,
     bundle_feats = dict(BUNDLE_FEATURES)
     if seg.rig == "bolted_joint":
         wanted += [f for f in BOLTED_CYCLE_FEATURES if f[1] in c.columns]
-        need = {"gain_trend": "preload_gain", "thread_peak_trend": "thread_peak",
-                "start_gain_ratio": "gain_per_impulse",
-                "time_to_preload": "preload_gain", "impacts_to_preload": "preload_gain",
-                "static_thread_slope": "static_thread", "static_ratio_trend": "static_thread"}
-        bundle_feats.update({k: v for k, v in BOLTED_BUNDLE_FEATURES.items() if need[k[1]] in c.columns})
+        bundle_feats.update(BOLTED_BUNDLE_FEATURES)
+    bundle_feats = {k: f for k, f in bundle_feats.items() if f.column in c.columns}
     samples = []
     for state, col in wanted:
         if col not in c.columns:
@@ -443,9 +449,9 @@ def compute_features(seg: Segmentation, sample_rate_hz: float, *, seed: int = 0,
                      "scatter": max(np.nan_to_num(std), _floor(feat, mean, sample_rate_hz, v.size))
                      if v.size >= MIN_SAMPLES else np.nan, "censored": False})
     cols = _Cols({k: c[k].to_numpy(dtype=float) for k in c.columns})
-    bundle_feats = {k: (fn, _in_order_boot(cols, fn, b.column) if isinstance(b, InOrder) else b)
-                    for k, (fn, b) in bundle_feats.items()}
-    for (state, feat), (fn, fboot) in bundle_feats.items():
+    functions = {k: (f.value, _in_order_boot(cols, f.value, f.column) if f.in_order else (f.boot or f.value))
+                 for k, f in bundle_feats.items()}
+    for (state, feat), (fn, fboot) in functions.items():
         val = float(fn(cols)) if len(c) >= 3 else np.nan
         censored = False
         if not np.isfinite(val) and len(c) >= 3 and (state, feat) in CENSORED \
@@ -465,4 +471,4 @@ def compute_features(seg: Segmentation, sample_rate_hz: float, *, seed: int = 0,
                      "censored": censored})
     summary = pd.DataFrame(rows).set_index(["state", "feature"])
     return Features(samples=s, cycles=c, summary=summary, sample_rate_hz=sample_rate_hz,
-                    bundle_functions={k: v[1] for k, v in bundle_feats.items()})
+                    bundle_functions={k: v[1] for k, v in functions.items()})
