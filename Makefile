@@ -7,7 +7,7 @@ SPEED  ?= medium
 JOINT  ?= bolted
 JOBS   ?= 2
 
-.PHONY: venv fmus test lint bench bench-diagnosis clean simulate validate diagnose
+.PHONY: venv fmus test lint bench bench-diagnosis bench-scatter clean simulate validate diagnose
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -34,6 +34,11 @@ bench: fmus
 # the diagnosis benchmark: every effect + control through the whole pipeline (long)
 bench-diagnosis: fmus
 	$(BIN)/python benchmarks/bench_diagnosis.py
+
+# the diagnosis' standard errors against 40 independent records of the same tool (minutes);
+# CASES="dir ..." places those cases' bundles among the records
+bench-scatter: fmus
+	$(BIN)/python benchmarks/bench_scatter.py $(foreach c,$(CASES),--case $(c))
 
 # hammer + JOINT at SPEED (bolted: until 25 kN preload; bar: the 1 s Table 1 test) -> results/<run id>/
 simulate: fmus

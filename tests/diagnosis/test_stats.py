@@ -1,5 +1,6 @@
 """The gap statistic in standard errors (sigma from the base, never from a candidate), the
-measured-only bootstrap of delta chi², and the bounded grid search of the fits."""
+measured-only bootstrap of delta chi², the check of the standard errors against independent
+records, and the bounded grid search of the fits."""
 
 from __future__ import annotations
 
@@ -9,7 +10,14 @@ import pytest
 from impactsim.diagnosis.localisation import localise
 from impactsim.diagnosis.ranking import rank_candidates
 from impactsim.diagnosis.search import NEAR, grid_search
-from impactsim.diagnosis.stats import REL_MODEL, delta_chi2, measured_replicates, sigmas, standard_errors
+from impactsim.diagnosis.stats import (
+    REL_MODEL,
+    delta_chi2,
+    leave_one_out_chi2,
+    measured_replicates,
+    sigmas,
+    standard_errors,
+)
 
 from .sides import side
 
@@ -167,3 +175,18 @@ def test_grid_search_probes_a_held_coordinate_close_by() -> None:
     held = {round(p[1], 6) for p in seen}
     assert {0.5 - NEAR, 0.5 + NEAR} <= held and max(abs(h - 0.5) for h in held) <= NEAR + 1e-9
     assert all(p[1] == 0.5 for p in seen[:5])  # the gridded coordinate first
+
+
+def test_leave_one_out_chi2_is_one_for_honest_errors_and_grows_with_a_missed_scatter() -> None:
+    rng = np.random.default_rng(4)
+    k, n = 200, 20
+    sd = rng.uniform(0.5, 3.0, n)  # every feature its own scale
+    honest = rng.normal(10.0, sd, (k, n))
+    sigma = np.tile(sd, (k, 1))
+    assert abs(np.mean(leave_one_out_chi2(honest, sigma)) - 1.0) < 0.1
+    # sigmas half the real ones: chi² / N = 1 / (1/4 + 1/(K-1)) ~ 3.9
+    assert 3.5 < np.mean(leave_one_out_chi2(honest, sigma / 2)) < 4.4
+    # a scatter between records that a record's own errors cannot see (one offset per record,
+    # shared by its features, as a draw of the jaw-contact phases shifts all the pulse means)
+    shifted = honest + rng.normal(0.0, 1.0, (k, 1)) * sd
+    assert 1.7 < np.mean(leave_one_out_chi2(shifted, sigma)) < 2.3

@@ -103,6 +103,30 @@ def _write_bundle(folder: Path, name: str, t: np.ndarray, sig: Mapping[str, np.n
     return n
 
 
+def record_bundles(params: Mapping[str, float], *, seed: int = 0, duration_scale: float = 1.0,
+                   simulator: FmuSimulator | None = None, bundles: list[str] | None = None
+                   ) -> tuple[dict[str, BundleRun], dict[str, tuple[np.ndarray, dict[str, np.ndarray]]]]:
+    """The bundles of one case as the rig records them, unwritten: the runs (with the scatter
+    phases drawn from `seed`) and per bundle the time and signals after the measurement chain,
+    a bolted record cut where the rig stops the tool. `bundles`: a subset of the standard five."""
+    runs = _runs(seed, duration_scale)
+    if bundles is not None:
+        runs = {b: r for b, r in runs.items() if b in bundles}
+    sim = simulator or FmuSimulator(runs)
+    sims = {b: v for b, v in sim(params).items() if b in runs}
+    out = {}
+    for i, (name, (t, sig)) in enumerate(sims.items()):
+        rig, _, fs, _ = LAYOUT[name]
+        ts, ms = measurement_chain(t, sig, fs, noise=NOISE, seed=seed * 100 + i)
+        if rig == "bolted_joint":
+            hit = settled_crossing(ts, ms["preload_N"])
+            if hit is not None:  # the rig stops the tool after the target preload
+                keep = ts <= ts[hit] + STOP_MARGIN_S
+                ts, ms = ts[keep], {k: v[keep] for k, v in ms.items()}
+        out[name] = (ts, ms)
+    return runs, out
+
+
 def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, float] | None = None,
                   seed: int = 0, duration_scale: float = 1.0, simulator: FmuSimulator | None = None,
                   bundles: list[str] | None = None) -> Path:
@@ -123,23 +147,13 @@ def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, flo
         drawn = {k: float(np.clip(d * rng.uniform(0.6, 1.4), lo, hi))
                  for k, (d, lo, hi) in e.parameters.items()}
         params = {e.flag: 1.0, **drawn, **(parameters or {})}
-    runs = _runs(seed, duration_scale)
-    if bundles is not None:
-        runs = {b: r for b, r in runs.items() if b in bundles}
-    sim = simulator or FmuSimulator(runs)
-    sims = {b: v for b, v in sim(params).items() if b in runs}
+    runs, signals = record_bundles(params, seed=seed, duration_scale=duration_scale, simulator=simulator,
+                                   bundles=bundles)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}."))
     counts = {}
     try:
-        for i, (name, (t, sig)) in enumerate(sims.items()):
-            rig, _, fs, _ = LAYOUT[name]
-            ts, ms = measurement_chain(t, sig, fs, noise=NOISE, seed=seed * 100 + i)
-            if rig == "bolted_joint":
-                hit = settled_crossing(ts, ms["preload_N"])
-                if hit is not None:  # the rig stops the tool after the target preload
-                    keep = ts <= ts[hit] + STOP_MARGIN_S
-                    ts, ms = ts[keep], {k: v[keep] for k, v in ms.items()}
+        for name, (ts, ms) in signals.items():
             counts[name] = _write_bundle(tmp / name, name, ts, ms, seed)
         (tmp / "case.yaml").write_text("format: impact-diagnosis-case/2\n" + "".join(
             f"{k}: [{', '.join(b for b in v if b in runs)}]\n" for k, v in SPLIT.items()))

@@ -129,3 +129,26 @@ def delta_chi2(measured: Mapping[str, Features], t0: pd.DataFrame, t1: pd.DataFr
     chi1 = float(np.sum(j.z_se1.to_numpy(dtype=float) ** 2))
     return {"chi2_before": chi0, "chi2_after": chi1, "n_rows": len(j), "delta_chi2": chi0 - chi1,
             "boot": d_boot}
+
+
+def leave_one_out_chi2(values: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """How honest the standard errors are, from K independent records of the same tool (rows:
+    records, columns: features): chi² / N of every record against the mean of the *other* K - 1,
+    z = (v - mean) / sqrt(sigma² + var / (K - 1)) with that record's own sigma and the spread of
+    the others (the uncertainty of their mean). Honest sigmas give values scattered about 1
+    (chi² with N degrees of freedom, over N); a sigma that misses a source of scatter between
+    records gives more. Columns finite in fewer than half of the others are skipped."""
+    v, s = np.asarray(values, dtype=float), np.asarray(sigma, dtype=float)
+    k = v.shape[0]
+    out = np.full(k, np.nan)
+    for i in range(k):
+        others = np.delete(v, i, axis=0)
+        ok_n = np.isfinite(others).sum(axis=0)
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            mean = np.nanmean(others, axis=0)
+            var = np.nanvar(others, axis=0, ddof=1)
+        z = (v[i] - mean) / np.sqrt(s[i] ** 2 + var / np.maximum(ok_n, 1))
+        z = z[np.isfinite(z) & (ok_n >= (k - 1) / 2)]
+        out[i] = float(np.mean(z * z)) if z.size else np.nan
+    return out
