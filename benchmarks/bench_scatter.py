@@ -107,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
             chi = leave_one_out_chi2(v[keys].to_numpy(), _wide(records, b, "sigma")[keys].to_numpy())
             placed[b] = {"chi2_per_n": round(x, 3),
                          "fraction_of_records_above": round(float(np.mean(chi > x)), 3)}
-        out["cases"][case_dir.name] = placed
+        out["cases"][str(case_dir)] = placed
     write_text(a.out, json.dumps(out, indent=2))
     for b, r in out["bundles"].items():
         print(f"{b:10s} {r['rows']:3d} rows  chi2/N {r['chi2_per_n']}  spread/sigma median "
