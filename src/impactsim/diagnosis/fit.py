@@ -36,8 +36,13 @@ from .stats import excess_gap, sigmas
 # held, the true magnitude then overshoots and the candidate loses to the base. A grid over the
 # magnitude with the parameter held, then over the parameter, only walks along one side of that
 # diagonal valley; re-fitting the parameter at every magnitude (profile) follows it.
-PROFILE_FACTOR = 1.5  # profile points: calibrated value x {1/f, 1, f}, then the parabola's vertex
-PROFILE_RANGE = 4.0  # the vertex stays within calibrated value x [1/r, r]
+# The profile is a grid, not a parabola's walk: the chi² is rugged in these parameters, because
+# a noise-free simulation sits on the boundaries of the impact regimes (a weak pre-impact or
+# none) that the measured scatter smears. On the second benchmark set's sag case (sag 12.5 V/kJ)
+# chi²/N on the fitting bundles is 1.42, 0.52, 0.57 at motor.d_m 0.0008, 0.0010, 0.0012; three
+# points and a vertex around the calibrated 0.00058 stopped at 0.00079, and the fit at a third
+# of the true sag.
+PROFILE_POINTS = 2.0 ** np.linspace(-1.0, 1.0, 5)  # calibrated value x 1/2 ... 2, then a vertex
 
 
 Signals = tuple[np.ndarray, Mapping[str, np.ndarray]]
@@ -75,7 +80,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     simulation (stats.sigmas) so that no candidate is judged by its own noise; None: from the
     measurement alone. `simulate` must return at least the fitting bundles; `noise_abs[bundle]`
     gives the simulated signals the measured noise floor (see measurement_chain). `profile` =
-    (name, calibrated value): a base parameter re-fitted (PROFILE_FACTOR points and a parabola's
+    (name, calibrated value): a base parameter re-fitted (PROFILE_POINTS and a parabola's
     vertex) at every point the search evaluates, on `profile_bundles` (the calibrate bundles: it
     re-does the base calibration of that parameter with the effect on; None: all fitting
     bundles), after which the other fitting bundles run once with the chosen value; `simulate`
@@ -147,25 +152,20 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     rest = [b for b in fit_bundles if on and b not in on]
 
     def profile_run(p: dict[str, float]) -> tuple[float, tuple[float, float, dict[str, Features]]]:
-        """The profile parameter's best value at p and that run (comment at PROFILE_FACTOR):
-        three points, then the vertex of the parabola through the best three, once more if the
-        first vertex lay outside the points (the calibration's value can be 2x off)."""
+        """The profile parameter's best value at p and that run (comment at PROFILE_POINTS): the
+        grid, then the vertex of the parabola through the best point and its neighbours if it
+        lies between them."""
         name, v0 = profile
-        x = [v0 / PROFILE_FACTOR, v0, v0 * PROFILE_FACTOR]
+        x = list(v0 * PROFILE_POINTS)
         runs = [run({**p, name: xi}, on) for xi in x]
-        for _ in range(2):
-            order = np.argsort([r[0] for r in runs])[:3]
-            xs, qs = np.array(x)[order], np.array([runs[i][0] for i in order])
-            if np.any(qs >= FAILED) or np.ptp(xs) <= 0:
-                break
-            a, b, _ = np.polyfit(xs, qs, 2)  # chi² is near quadratic in the value, not its log
-            xv = float(np.clip(-b / (2 * a), v0 / PROFILE_RANGE, v0 * PROFILE_RANGE)) if a > 0 else np.nan
-            if not np.isfinite(xv) or np.min(np.abs(np.array(x) - xv)) < 1e-3 * v0:
-                break
-            x.append(xv)
-            runs.append(run({**p, name: xv}, on))
-            if xs.min() <= xv <= xs.max():
-                break
+        q = np.array([r[0] for r in runs])
+        j = int(np.argmin(q))
+        if 0 < j < len(x) - 1 and np.all(q[j - 1:j + 2] < FAILED):
+            a, b, _ = np.polyfit(x[j - 1:j + 2], q[j - 1:j + 2], 2)  # chi² near quadratic in the value
+            xv = -b / (2 * a) if a > 0 else np.nan
+            if x[j - 1] < xv < x[j + 1] and np.min(np.abs(np.array(x) - xv)) > 1e-3 * v0:
+                x.append(float(xv))
+                runs.append(run({**p, name: float(xv)}, on))
         i = int(np.argmin([r[0] for r in runs]))
         if not rest or runs[i][0] >= FAILED:
             return float(x[i]), runs[i]

@@ -214,7 +214,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             try:
                 fit_on, kept = acting(set(eff.rigs) | refit_rigs, fit_b)
                 hold_on, kept_h = acting(set(eff.rigs) | refit_rigs, hold)
-                # only a calibrated value can have absorbed the effect (fit.PROFILE_FACTOR);
+                # only a calibrated value can have absorbed the effect (fit.py, above PROFILE_POINTS);
                 # it is re-calibrated on the calibrate bundles with the effect on
                 prof = (eff.profile, float(base_params[eff.profile])) if eff.profile in base_params else None
                 res = fit_effect(eff, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
