@@ -185,3 +185,28 @@ def test_a_calibrated_parameter_that_absorbed_the_effect_is_profiled() -> None:
     assert two.parameters["tool.k"] == pytest.approx(1e4, rel=0.04)
     assert all(r in {("d1",), ("d2",)} for r in runs)
     assert runs.count(("d2",)) == two.evaluations and runs.count(("d1",)) >= 3 * two.evaluations
+
+
+def test_the_profile_reaches_a_calibrated_value_almost_twice_off() -> None:
+    """The calibration can bend a parameter far (motor.d_m 0.00058 against the true 0.0012 on
+    the second benchmark set's sag case): the profile's grid spans the calibrated value x 1/2 to
+    2, and the vertices of parabolas through its best points find the value between them (the
+    peak level sets the chi² sharply: 10 % off at the nearest grid point is far off)."""
+    n = 16
+    meta = BundleMeta(format="impact-measurement/1", rig="hopkinson_bar", speed="medium",
+                      sample_rate_hz=FS, filter=None)
+
+    def simulate(params):
+        sag = params["motor.sag_V_per_kJ"] / 100.0 if params.get("motor.battery_sag") else 0.0
+        t, sig = train(n=n, interval=0.025, fs=FS, peaks=sag_peaks(n, 0.025, sag, 7) * params["tool.k"] / 1e4)
+        sig["torque_Nm"] = sig["torque_Nm"] + np.random.default_rng(8).normal(0, 1.5, t.size)
+        return {"d1": (t, sig)}
+
+    truth = {"motor.battery_sag": 1.0, "motor.sag_V_per_kJ": 50.0, "tool.k": 1e4}
+    meas = {"d1": compute_features(segment(*simulate(truth)["d1"], "hopkinson_bar"), FS)}
+    eff = Effect("battery_sag", "C motor / battery", "motor.battery_sag",
+                 {"motor.sag_V_per_kJ": (20.0, 0.0, 150.0)}, ("hopkinson_bar",), "tool.k")
+    prof = fit_effect(eff, simulate, meas, {"d1": meta}, ["d1"], {"tool.k": 0.55e4}, max_evaluations=10,
+                      profile=("tool.k", 0.55e4))
+    assert prof.parameters["tool.k"] == pytest.approx(1e4, rel=0.04)
+    assert prof.parameters["motor.sag_V_per_kJ"] == pytest.approx(50.0, abs=8.0)

@@ -42,7 +42,8 @@ from .stats import excess_gap, sigmas
 # chi²/N on the fitting bundles is 1.42, 0.52, 0.57 at motor.d_m 0.0008, 0.0010, 0.0012; three
 # points and a vertex around the calibrated 0.00058 stopped at 0.00079, and the fit at a third
 # of the true sag.
-PROFILE_POINTS = 2.0 ** np.linspace(-1.0, 1.0, 5)  # calibrated value x 1/2 ... 2, then a vertex
+PROFILE_POINTS = 2.0 ** np.linspace(-1.0, 1.0, 5)  # calibrated value x 1/2 ... 2, then vertices
+PROFILE_RANGE = 4.0  # a vertex stays within calibrated value x [1/r, r]
 
 
 Signals = tuple[np.ndarray, Mapping[str, np.ndarray]]
@@ -153,19 +154,25 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
     def profile_run(p: dict[str, float]) -> tuple[float, tuple[float, float, dict[str, Features]]]:
         """The profile parameter's best value at p and that run (comment at PROFILE_POINTS): the
-        grid, then the vertex of the parabola through the best point and its neighbours if it
-        lies between them."""
+        grid, then the vertex of the parabola through its best three points, once more if the
+        first vertex lay outside them (a sharp chi² between two grid points, or beyond the grid's
+        end: the calibration's value can be more than 2x off)."""
         name, v0 = profile
         x = list(v0 * PROFILE_POINTS)
         runs = [run({**p, name: xi}, on) for xi in x]
-        q = np.array([r[0] for r in runs])
-        j = int(np.argmin(q))
-        if 0 < j < len(x) - 1 and np.all(q[j - 1:j + 2] < FAILED):
-            a, b, _ = np.polyfit(x[j - 1:j + 2], q[j - 1:j + 2], 2)  # chi² near quadratic in the value
-            xv = -b / (2 * a) if a > 0 else np.nan
-            if x[j - 1] < xv < x[j + 1] and np.min(np.abs(np.array(x) - xv)) > 1e-3 * v0:
-                x.append(float(xv))
-                runs.append(run({**p, name: float(xv)}, on))
+        for _ in range(2):
+            order = np.argsort([r[0] for r in runs])[:3]
+            xs, qs = np.array(x)[order], np.array([runs[i][0] for i in order])
+            if np.any(qs >= FAILED) or np.ptp(xs) <= 0:
+                break
+            a, b, _ = np.polyfit(xs, qs, 2)  # chi² is near quadratic in the value, not its log
+            xv = float(np.clip(-b / (2 * a), v0 / PROFILE_RANGE, v0 * PROFILE_RANGE)) if a > 0 else np.nan
+            if not np.isfinite(xv) or np.min(np.abs(np.array(x) - xv)) < 1e-3 * v0:
+                break
+            x.append(xv)
+            runs.append(run({**p, name: xv}, on))
+            if xs.min() <= xv <= xs.max():
+                break
         i = int(np.argmin([r[0] for r in runs]))
         if not rest or runs[i][0] >= FAILED:
             return float(x[i]), runs[i]
