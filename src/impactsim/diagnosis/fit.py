@@ -36,12 +36,13 @@ from .stats import excess_gap, sigmas
 # held, the true magnitude then overshoots and the candidate loses to the base. A grid over the
 # magnitude with the parameter held, then over the parameter, only walks along one side of that
 # diagonal valley; re-fitting the parameter at every magnitude (profile) follows it.
-# The profile is a grid, not a parabola's walk: the chi² is rugged in these parameters, because
-# a noise-free simulation sits on the boundaries of the impact regimes (a weak pre-impact or
-# none) that the measured scatter smears. On the second benchmark set's sag case (sag 12.5 V/kJ)
-# chi²/N on the fitting bundles is 1.42, 0.52, 0.57 at motor.d_m 0.0008, 0.0010, 0.0012; three
-# points and a vertex around the calibrated 0.00058 stopped at 0.00079, and the fit at a third
-# of the true sag.
+# The profile starts from a grid over a factor 4, not from three points 1.5x apart: the chi² is
+# rugged in these parameters, because a noise-free simulation sits on the boundaries of the
+# impact regimes (a weak pre-impact or none) that the measured scatter smears. On the second
+# benchmark set's sag case (sag 12.5 V/kJ) chi²/N on the fitting bundles is 1.42, 0.52, 0.57 at
+# motor.d_m 0.0008, 0.0010, 0.0012. Three points and a vertex around the calibrated 0.00058
+# stopped at 0.00079 there (chi²/N 1.30), and the fit at a third of the true sag (4.8 V/kJ, truth
+# 15.4); from the grid the profile reaches 0.00116 (0.57), and the fit stays at 12.5.
 PROFILE_POINTS = 2.0 ** np.linspace(-1.0, 1.0, 5)  # calibrated value x 1/2 ... 2, then vertices
 PROFILE_RANGE = 4.0  # a vertex stays within calibrated value x [1/r, r]
 
