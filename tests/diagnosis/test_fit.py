@@ -128,11 +128,9 @@ def test_a_small_magnitude_is_found_with_a_small_budget() -> None:
     assert res.evaluations <= 5
 
 
-def test_a_calibrated_parameter_that_absorbed_the_effect_is_profiled() -> None:
-    """The base calibration, which has no sag, matched the sagged train's mean peak with a lower
-    peak level k (0.906 instead of 1). Held there, the sag that makes the trend right also lowers
-    the mean further, and the fit settles on a compromise well below the truth; with k re-fitted
-    at every sag value (profile) it finds the truth, sag and level both."""
+def _levelled_sag():
+    """A 16-impact train whose peaks sag (battery_sag) and scale with a level tool.k, the truth
+    sag 50 with level 1e4 as the measurement, and the sag effect profiling tool.k."""
     n = 16
     meta = BundleMeta(format="impact-measurement/1", rig="hopkinson_bar", speed="medium",
                       sample_rate_hz=FS, filter=None)
@@ -145,9 +143,19 @@ def test_a_calibrated_parameter_that_absorbed_the_effect_is_profiled() -> None:
 
     truth = {"motor.battery_sag": 1.0, "motor.sag_V_per_kJ": 50.0, "tool.k": 1e4}
     meas = {"d1": compute_features(segment(*simulate(truth)["d1"], "hopkinson_bar"), FS)}
-    calibrated = {"tool.k": 0.90625e4}
     eff = Effect("battery_sag", "C motor / battery", "motor.battery_sag",
                  {"motor.sag_V_per_kJ": (20.0, 0.0, 150.0)}, ("hopkinson_bar",), "tool.k")
+    return meta, simulate, truth, meas, eff
+
+
+def test_a_calibrated_parameter_that_absorbed_the_effect_is_profiled() -> None:
+    """The base calibration, which has no sag, matched the sagged train's mean peak with a lower
+    peak level k (0.906 instead of 1). Held there, the sag that makes the trend right also lowers
+    the mean further, and the fit settles on a compromise well below the truth; with k re-fitted
+    at every sag value (profile) it finds the truth, sag and level both."""
+    n = 16
+    meta, simulate, truth, meas, eff = _levelled_sag()
+    calibrated = {"tool.k": 0.90625e4}
     held = fit_effect(eff, simulate, meas, {"d1": meta}, ["d1"], calibrated, max_evaluations=10)
     prof = fit_effect(eff, simulate, meas, {"d1": meta}, ["d1"], calibrated, max_evaluations=10,
                       profile=("tool.k", calibrated["tool.k"]))
@@ -192,20 +200,7 @@ def test_the_profile_reaches_a_calibrated_value_almost_twice_off() -> None:
     the second benchmark set's sag case): the profile's grid spans the calibrated value x 1/2 to
     2, and the vertices of parabolas through its best points find the value between them (the
     peak level sets the chi² sharply: 10 % off at the nearest grid point is far off)."""
-    n = 16
-    meta = BundleMeta(format="impact-measurement/1", rig="hopkinson_bar", speed="medium",
-                      sample_rate_hz=FS, filter=None)
-
-    def simulate(params):
-        sag = params["motor.sag_V_per_kJ"] / 100.0 if params.get("motor.battery_sag") else 0.0
-        t, sig = train(n=n, interval=0.025, fs=FS, peaks=sag_peaks(n, 0.025, sag, 7) * params["tool.k"] / 1e4)
-        sig["torque_Nm"] = sig["torque_Nm"] + np.random.default_rng(8).normal(0, 1.5, t.size)
-        return {"d1": (t, sig)}
-
-    truth = {"motor.battery_sag": 1.0, "motor.sag_V_per_kJ": 50.0, "tool.k": 1e4}
-    meas = {"d1": compute_features(segment(*simulate(truth)["d1"], "hopkinson_bar"), FS)}
-    eff = Effect("battery_sag", "C motor / battery", "motor.battery_sag",
-                 {"motor.sag_V_per_kJ": (20.0, 0.0, 150.0)}, ("hopkinson_bar",), "tool.k")
+    meta, simulate, _, meas, eff = _levelled_sag()
     prof = fit_effect(eff, simulate, meas, {"d1": meta}, ["d1"], {"tool.k": 0.55e4}, max_evaluations=10,
                       profile=("tool.k", 0.55e4))
     assert prof.parameters["tool.k"] == pytest.approx(1e4, rel=0.04)
