@@ -80,8 +80,9 @@ def main(argv: list[str] | None = None) -> int:
     records = [_record(k, a.work) for k in tqdm(range(a.draws), desc="records", unit="record")]
     out: dict = {"draws": a.draws, "seeds": f"{SEED0}..{SEED0 + a.draws - 1}", "bundles": {}, "cases": {}}
     values = {b: _wide(records, b, "value") for b in LAYOUT}
+    sigma = {b: _wide(records, b, "sigma").reindex(columns=values[b].columns) for b in LAYOUT}
     for b in LAYOUT:
-        v, s = values[b], _wide(records, b, "sigma").reindex(columns=values[b].columns)
+        v, s = values[b], sigma[b]
         ok = v.notna().sum() >= a.draws / 2
         v, s = v.loc[:, ok], s.loc[:, ok]
         ratio = v.std(ddof=1) / np.sqrt((s ** 2).mean())
@@ -100,11 +101,12 @@ def main(argv: list[str] | None = None) -> int:
             sg = sigmas({b: f}, {})[b]
             v = values[b]
             keys = [k for k in v.columns if k in f.summary.index and not f.summary.at[k, "censored"]]
-            m = np.array([f.summary.at[k, "value"] for k in keys])
-            ref, var = v[keys].mean().to_numpy(), v[keys].var(ddof=1).to_numpy()
-            z = (m - ref) / np.sqrt(sg[keys].to_numpy() ** 2 + var / len(v))
-            x = float(np.nanmean(z ** 2))
-            chi = leave_one_out_chi2(v[keys].to_numpy(), _wide(records, b, "sigma")[keys].to_numpy())
+            m = np.array([[f.summary.at[k, "value"] for k in keys]])
+            # the case as one more record, against all the others
+            s_case = sg[keys].to_numpy()[None]
+            x = float(leave_one_out_chi2(np.vstack([v[keys].to_numpy(), m]),
+                                         np.vstack([sigma[b][keys].to_numpy(), s_case]))[-1])
+            chi = leave_one_out_chi2(v[keys].to_numpy(), sigma[b][keys].to_numpy())
             placed[b] = {"chi2_per_n": round(x, 3),
                          "fraction_of_records_above": round(float(np.mean(chi > x)), 3)}
         out["cases"][str(case_dir)] = placed
