@@ -33,4 +33,4 @@ def test_profiled_parameters_are_calibrated_base_parameters() -> None:
     from impactsim.calibration.bundles import DEFAULT_PARAMETERS
 
     for e in EFFECTS.values():
-        assert e.profile is None or e.profile in DEFAULT_PARAMETERS, e.name
+        assert set(e.profile) <= set(DEFAULT_PARAMETERS), e.name

@@ -144,7 +144,7 @@ def _levelled_sag():
     truth = {"motor.battery_sag": 1.0, "motor.sag_V_per_kJ": 50.0, "tool.k": 1e4}
     meas = {"d1": compute_features(segment(*simulate(truth)["d1"], "hopkinson_bar"), FS)}
     eff = Effect("battery_sag", "C motor / battery", "motor.battery_sag",
-                 {"motor.sag_V_per_kJ": (20.0, 0.0, 150.0)}, ("hopkinson_bar",), "tool.k")
+                 {"motor.sag_V_per_kJ": (20.0, 0.0, 150.0)}, ("hopkinson_bar",), ("tool.k",))
     return meta, simulate, truth, meas, eff
 
 
@@ -205,3 +205,36 @@ def test_the_profile_reaches_a_calibrated_value_almost_twice_off() -> None:
                       profile=("tool.k", 0.55e4))
     assert prof.parameters["tool.k"] == pytest.approx(1e4, rel=0.04)
     assert prof.parameters["motor.sag_V_per_kJ"] == pytest.approx(50.0, abs=8.0)
+
+
+def test_two_calibrated_parameters_are_profiled_one_after_the_other() -> None:
+    """A clearance was absorbed into the socket stiffness on one benchmark case and into the jaw
+    damping on another, so its fit profiles both. Here the calibration bent the peak level k
+    (to 0.906, absorbing the sag) and the pulse width w (10 % wide): profiling k alone leaves the
+    width off and the pulse-duration rows wrong; profiling k, then w, finds sag, k and w."""
+    n = 16
+    meta = BundleMeta(format="impact-measurement/1", rig="hopkinson_bar", speed="medium",
+                      sample_rate_hz=FS, filter=None)
+
+    def simulate(params):
+        sag = params["motor.sag_V_per_kJ"] / 100.0 if params.get("motor.battery_sag") else 0.0
+        t, sig = train(n=n, interval=0.025, fs=FS, dur=params["tool.w"],
+                       peaks=sag_peaks(n, 0.025, sag, 7) * params["tool.k"] / 1e4)
+        sig["torque_Nm"] = sig["torque_Nm"] + np.random.default_rng(8).normal(0, 1.5, t.size)
+        return {"d1": (t, sig)}
+
+    truth = {"motor.battery_sag": 1.0, "motor.sag_V_per_kJ": 50.0, "tool.k": 1e4, "tool.w": 3e-4}
+    meas = {"d1": compute_features(segment(*simulate(truth)["d1"], "hopkinson_bar"), FS)}
+    eff = Effect("battery_sag", "C motor / battery", "motor.battery_sag",
+                 {"motor.sag_V_per_kJ": (20.0, 0.0, 150.0)}, ("hopkinson_bar",), ("tool.k", "tool.w"))
+    calibrated = {"tool.k": 0.90625e4, "tool.w": 3.3e-4}
+    one = fit_effect(eff, simulate, meas, {"d1": meta}, ["d1"], calibrated, max_evaluations=10,
+                     profile=("tool.k", calibrated["tool.k"]))
+    both = fit_effect(eff, simulate, meas, {"d1": meta}, ["d1"], calibrated, max_evaluations=10,
+                      profile=[(k, calibrated[k]) for k in eff.profile])
+    assert "tool.w" not in one.parameters
+    assert both.parameters["tool.w"] == pytest.approx(3e-4, rel=0.05)
+    assert both.parameters["tool.k"] == pytest.approx(1e4, rel=0.04)
+    assert both.parameters["motor.sag_V_per_kJ"] == pytest.approx(50.0, abs=8.0)
+    assert both.chi2_per_row < 0.5 * one.chi2_per_row
+    assert set(both.reference) == {"motor.sag_V_per_kJ", "tool.k", "tool.w"}

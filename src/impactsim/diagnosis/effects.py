@@ -19,9 +19,9 @@ class Effect:
     flag: str  # Boolean FMU parameter that switches it on
     parameters: dict[str, tuple[float, float, float]]  # name -> (default, lower, upper)
     rigs: tuple[str, ...]  # rigs on which it can act at all
-    # calibrated base parameter the base calibration bends to absorb this effect on the
+    # calibrated base parameters the base calibration bends to absorb this effect on the
     # `calibrate` bundles; profiled (re-fitted for every value of the effect's own parameters)
-    profile: str | None = None
+    profile: tuple[str, ...] = ()
 
 
 # names and key elements: ../shared/specs/diagnosis.md; flags and parameters: modelica/README.md
@@ -29,12 +29,15 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in [
     Effect("thread_friction_preload", "WSP thread", "bolt.thread_friction_preload",
            {"bolt.tfp_rise": (0.3, 0.0, 1.5), "bolt.tfp_F": (1e4, 1e3, 5e4)}, ("bolted_joint",)),
     Effect("battery_sag", "C motor / battery", "motor.battery_sag",
-           {"motor.sag_V_per_kJ": (20.0, 0.0, 200.0)}, ("hopkinson_bar", "bolted_joint"), "motor.d_m"),
+           {"motor.sag_V_per_kJ": (20.0, 0.0, 200.0)}, ("hopkinson_bar", "bolted_joint"), ("motor.d_m",)),
+    # a clearance softens the socket's pulse and takes energy out at its take-up impact: the
+    # calibration absorbed it into the socket stiffness on the first benchmark set (socket.k 12600
+    # against 15000) and into the jaw damping on the second (jaws.c 0.64 against 0.30)
     Effect("socket_backlash", "WSP socket drive", "socket.socket_backlash",
-           {"socket.b": (0.02, 0.0, 0.1)}, ("hopkinson_bar", "bolted_joint"), "socket.k"),
+           {"socket.b": (0.02, 0.0, 0.1)}, ("hopkinson_bar", "bolted_joint"), ("socket.k", "jaws.c")),
     Effect("jaw_edge_contact", "WSP hammer-anvil jaws", "jaws.jaw_edge_contact",
            {"jaws.edge_chamfer": (8e-4, 0.0, 2e-3)},
-           ("hopkinson_bar", "bolted_joint"), "jaws.c"),
+           ("hopkinson_bar", "bolted_joint"), ("jaws.c",)),
     Effect("stribeck_thread", "WSP thread / head", "bolt.stribeck_thread",
            {"bolt.stribeck_peak": (0.6, 0.0, 2.0), "bolt.stribeck_w": (3.0, 0.3, 20.0)}, ("bolted_joint",)),
     Effect("anvil_torsion_mode", "CSS anvil / output shaft", "anvil.anvil_torsion_mode",

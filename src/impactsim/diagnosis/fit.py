@@ -45,6 +45,10 @@ from .stats import excess_gap, sigmas
 # 15.4); from the grid the profile reaches 0.00116 (0.57), and the fit stays at 12.5.
 PROFILE_POINTS = 2.0 ** np.linspace(-1.0, 1.0, 5)  # calibrated value x 1/2 ... 2, then vertices
 PROFILE_RANGE = 4.0  # a vertex stays within calibrated value x [1/r, r]
+# several profiled parameters: a second pass over each, around its value from the first (the
+# first parameter was profiled with the others at their calibrated values: on a test train whose
+# calibration bent peak level and pulse width, the level went to 0.94 of its truth that way)
+PROFILE_REFINE = 2.0 ** np.array([-0.25, 0.0, 0.25])
 
 
 Signals = tuple[np.ndarray, Mapping[str, np.ndarray]]
@@ -70,7 +74,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
                *, max_evaluations: int = 8, noise_abs: Mapping[str, Mapping[str, float]] | None = None,
                seed: int = 0, refit: Mapping[str, tuple[float, float, float]] | None = None,
                sigma: Mapping[str, pd.Series] | None = None,
-               profile: tuple[str, float] | None = None,
+               profile: tuple[str, float] | Sequence[tuple[str, float]] | None = None,
                profile_bundles: Sequence[str] | None = None) -> FitResult:
     """Fit `effect`'s own parameters on `fit_bundles` by minimising chi² / N (stats.py) with the
     bounded grid search of search.py (first parameter = the effect's magnitude: a grid over its
@@ -82,11 +86,12 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     simulation (stats.sigmas) so that no candidate is judged by its own noise; None: from the
     measurement alone. `simulate` must return at least the fitting bundles; `noise_abs[bundle]`
     gives the simulated signals the measured noise floor (see measurement_chain). `profile` =
-    (name, calibrated value): a base parameter re-fitted (PROFILE_POINTS and a parabola's
-    vertex) at every point the search evaluates, on `profile_bundles` (the calibrate bundles: it
-    re-does the base calibration of that parameter with the effect on; None: all fitting
-    bundles), after which the other fitting bundles run once with the chosen value; `simulate`
-    is then also called as simulate(params, bundles)."""
+    (name, calibrated value), or several: base parameters re-fitted (PROFILE_POINTS and a
+    parabola's vertex, one after the other, each from the values chosen before it) at every
+    point the search evaluates, on `profile_bundles` (the calibrate bundles: it re-does the base
+    calibration of those parameters with the effect on; None: all fitting bundles), after which
+    the other fitting bundles run once with the chosen values; `simulate` is then also called
+    as simulate(params, bundles)."""
     sig = sigma if sigma is not None else sigmas(measured, {})
 
     def features_for(params: Mapping[str, float], bundles: Sequence[str] | None = None
@@ -103,6 +108,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         return (float(np.mean(z * z)) if z.size else np.nan), excess_gap(z)
 
     refit = dict(refit or {})
+    profiles = [profile] if profile and isinstance(profile[0], str) else list(profile or [])
     if effect is None and not refit:
         f = features_for(dict(base))
         q, g = score(f)
@@ -134,7 +140,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         p.update({n: float(np.exp(x) if lg else x) for n, x, lg in zip(names, v, is_log)})
         return p
 
-    profiled: dict[tuple[float, ...], float] = {}  # search point -> best profile value
+    profiled: dict[tuple[float, ...], dict[str, float]] = {}  # search point -> profiled values
 
     def scored(f: dict[str, Features], bundles: Sequence[str] | None = None
                ) -> tuple[float, float, dict[str, Features]]:
@@ -153,40 +159,70 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     on = [b for b in (profile_bundles or []) if b in fit_bundles] or None  # the profile's bundles
     rest = [b for b in fit_bundles if on and b not in on]
 
-    def profile_run(p: dict[str, float]) -> tuple[float, tuple[float, float, dict[str, Features]]]:
-        """The profile parameter's best value at p and that run (comment at PROFILE_POINTS): the
-        grid, then the vertex of the parabola through its best three points, once more if the
-        first vertex lay outside them (a sharp chi² between two grid points, or beyond the grid's
-        end: the calibration's value can be more than 2x off)."""
-        name, v0 = profile
-        x = list(v0 * PROFILE_POINTS)
-        runs = [run({**p, name: xi}, on) for xi in x]
+    def profile_one(p: dict[str, float], chosen: dict[str, float], name: str, v0: float, points: np.ndarray,
+                    memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]]
+                    ) -> tuple[float, tuple[float, float, dict[str, Features]]]:
+        """One profiled parameter's best value at p and that run (comment at PROFILE_POINTS):
+        the grid v0 * points, then the vertex of the parabola through its best three points,
+        once more if the first vertex lay outside them (a sharp chi² between two grid points, or
+        beyond the grid's end: the calibration's value can be more than 2x off), the other
+        profiled parameters at their `chosen` values. `memo`: the runs at p so far, by the
+        profiled parameters' values."""
+        def at(xi: float) -> tuple[float, float, dict[str, Features]]:
+            values = {**chosen, name: xi}
+            key = tuple(values[n] for n in profiles_start)
+            if key not in memo:
+                memo[key] = run({**p, **values}, on)
+            return memo[key]
+
+        x = [float(v) for v in v0 * points]
+        runs = [at(xi) for xi in x]
         for _ in range(2):
             order = np.argsort([r[0] for r in runs])[:3]
             xs, qs = np.array(x)[order], np.array([runs[i][0] for i in order])
             if np.any(qs >= FAILED) or np.ptp(xs) <= 0:
                 break
             a, b, _ = np.polyfit(xs, qs, 2)  # chi² is near quadratic in the value, not its log
-            xv = float(np.clip(-b / (2 * a), v0 / PROFILE_RANGE, v0 * PROFILE_RANGE)) if a > 0 else np.nan
+            c0 = profiles_start[name]
+            xv = float(np.clip(-b / (2 * a), c0 / PROFILE_RANGE, c0 * PROFILE_RANGE)) if a > 0 else np.nan
             if not np.isfinite(xv) or np.min(np.abs(np.array(x) - xv)) < 1e-3 * v0:
                 break
             x.append(xv)
-            runs.append(run({**p, name: xv}, on))
+            runs.append(at(xv))
             if xs.min() <= xv <= xs.max():
                 break
         i = int(np.argmin([r[0] for r in runs]))
-        if not rest or runs[i][0] >= FAILED:
-            return float(x[i]), runs[i]
-        # the value chosen on the profile's bundles, the other fitting bundles run once with it
-        q_rest, _, f_rest = run({**p, name: float(x[i])}, rest)
+        return x[i], runs[i]
+
+    profiles_start = dict(profiles)
+
+    def profile_run(p: dict[str, float]) -> tuple[dict[str, float], tuple[float, float, dict[str, Features]]]:
+        """The profiled parameters' values at p and the run of all fitting bundles there. Each
+        is profiled in turn from the values chosen before it; with more than one, a second pass
+        re-profiles each on PROFILE_REFINE around its value (the first one was chosen with the
+        others still at their calibrated values)."""
+        chosen = dict(profiles_start)
+        memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]] = {}
+        best_run: tuple[float, float, dict[str, Features]] = (FAILED, FAILED, {})
+        passes = [PROFILE_POINTS] + ([PROFILE_REFINE] if len(profiles) > 1 else [])
+        for k, points in enumerate(passes):
+            for name, v0 in profiles:
+                chosen[name], best_run = profile_one(p, chosen, name, v0 if k == 0 else chosen[name],
+                                                     points, memo)
+                if best_run[0] >= FAILED:
+                    return chosen, best_run
+        if not rest:
+            return chosen, best_run
+        # the values chosen on the profile's bundles, the other fitting bundles run once with them
+        q_rest, _, f_rest = run({**p, **chosen}, rest)
         if q_rest >= FAILED:
-            return float(x[i]), (FAILED, FAILED, {})
-        return float(x[i]), scored({**runs[i][2], **f_rest})
+            return chosen, (FAILED, FAILED, {})
+        return chosen, scored({**best_run[2], **f_rest})
 
     def objective(u: np.ndarray) -> float:
         key = tuple(np.round(np.clip(u, 0, 1), 6))
         if key not in cache:
-            if profile is None:
+            if not profiles:
                 cache[key] = run(params_of(np.array(key)))
             else:
                 profiled[key], cache[key] = profile_run(params_of(np.array(key)))
@@ -205,14 +241,14 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     p = params_of(u)
     out = {n: p[n] for n in names}
     ref, ref_f = None, {}
-    if profile is not None:
-        out[profile[0]] = profiled[best[0]]
+    if profiles:
+        out.update(profiled[best[0]])
         # the grid's first point: magnitude 0 (the effect's lower bound, its base law), the rest
         # at their starts; a profiled candidate re-calibrates a base parameter there too
         zero = tuple(np.round(np.clip(np.where(np.arange(x0.size) == 0, 0.0, x0), 0, 1), 6))
         if zero in profiled and cache[zero][0] < FAILED:
             pz = params_of(np.array(zero))
-            ref, ref_f = {**{n: pz[n] for n in names}, profile[0]: profiled[zero]}, cache[zero][2]
+            ref, ref_f = {**{n: pz[n] for n in names}, **profiled[zero]}, cache[zero][2]
     return FitResult(label, out, best[1][1], int(nfev), best[1][2], best[1][0], ref, ref_f)
 
 

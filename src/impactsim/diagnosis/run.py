@@ -174,11 +174,15 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             on = [b for b in bundles if metas[b].rig in rigs_]
             return on, {b: base[b] for b in bundles if b not in on and b in base}
 
-        def budget(fit_on: list[str]) -> int:
+        def budget(fit_on: list[str], n_own: int = 1) -> int:
             """max_evaluations counts simulations of all fitting bundles: a fit that simulates
             only some of them (the others are base runs) gets as many more evaluations as that
-            saves, e.g. 3x for an effect of the bolted rig alone."""
-            return max(1, max_evaluations * len(fit_b) // max(1, len(fit_on)))
+            saves, e.g. 3x for an effect of the bolted rig alone; and at least max_evaluations
+            per own parameter. Six for two parameters is a 3-point grid on each and nothing
+            else: the anvil torsion mode, which acts on both rigs, stopped on that cross at the
+            grid's k_t and jaw_fraction's bound on both benchmark sets (second set: holdout
+            reduction 0.48; with 14 evaluations 0.63)."""
+            return max(1, max_evaluations * len(fit_b) // max(1, len(fit_on)), max_evaluations * n_own)
 
         def holdout_run(params: Mapping[str, float], bundles: list[str]
                         ) -> tuple[dict[str, Segmentation], dict[str, Features]]:
@@ -216,9 +220,10 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 hold_on, kept_h = acting(set(eff.rigs) | refit_rigs, hold)
                 # only a calibrated value can have absorbed the effect (fit.py, above PROFILE_POINTS);
                 # it is re-calibrated on the calibrate bundles with the effect on
-                prof = (eff.profile, float(base_params[eff.profile])) if eff.profile in base_params else None
+                prof = [(n, float(base_params[n])) for n in eff.profile if n in base_params]
                 res = fit_effect(eff, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
-                                 base_params, max_evaluations=budget(fit_on), noise_abs=noise, refit=refit,
+                                 base_params, max_evaluations=budget(fit_on, len(eff.parameters)),
+                                 noise_abs=noise, refit=refit,
                                  sigma=sigma_base, profile=prof, profile_bundles=case.calibrate)
                 segs, hold_f = holdout_run({**base_params, eff.flag: 1.0, **res.parameters}, hold_on)
                 feats = {**kept, **kept_h, **res.features, **hold_f}
@@ -393,10 +398,9 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
 
 
 def _profiled(effect: str, fitted: Mapping[str, float]) -> str:
-    """The base parameter a candidate re-calibrated, if it did (its fitted value is then among
-    the candidate's parameters); empty where the calibration had not fitted it."""
-    name = EFFECTS[effect].profile
-    return name if name is not None and name in fitted else ""
+    """The base parameters a candidate re-calibrated, if it did (their fitted values are then
+    among the candidate's parameters); empty where the calibration had not fitted them."""
+    return ", ".join(n for n in EFFECTS[effect].profile if n in fitted)
 
 
 def _calibration_html(on: list[str], params: Mapping[str, float], cal: Mapping) -> str:
