@@ -238,3 +238,21 @@ def test_two_calibrated_parameters_are_profiled_one_after_the_other() -> None:
     assert both.parameters["motor.sag_V_per_kJ"] == pytest.approx(50.0, abs=8.0)
     assert both.chi2_per_row < 0.5 * one.chi2_per_row
     assert set(both.reference) == {"motor.sag_V_per_kJ", "tool.k", "tool.w"}
+
+
+def test_a_rig_own_value_of_a_profiled_parameter_moves_with_it() -> None:
+    """A rig's re-fitted value of a calibrated parameter ("r:tool.k", as the bolted rig's socket
+    stiffness) overrides the tool's value on that rig. It holds the rig's difference from the
+    calibration, so when the profile re-calibrates tool.k with the sag on, it moves along;
+    held at the control's value it would keep the absorbed level on that rig."""
+    meta, simulate, truth, meas, eff = _levelled_sag()
+
+    def on_rig(params):
+        return simulate({**params, "tool.k": params.get("r:tool.k", params["tool.k"])})
+
+    calibrated = {"tool.k": 0.90625e4}
+    res = fit_effect(eff, on_rig, meas, {"d1": meta}, ["d1"], calibrated, max_evaluations=6,
+                     refit={"r:tool.k": (0.90625e4, 1e3, 1e5)}, profile=("tool.k", calibrated["tool.k"]))
+    assert res.parameters["r:tool.k"] == pytest.approx(res.parameters["tool.k"], rel=1e-6)
+    assert res.parameters["r:tool.k"] == pytest.approx(1e4, rel=0.04)
+    assert res.parameters["motor.sag_V_per_kJ"] == pytest.approx(50.0, abs=8.0)

@@ -172,7 +172,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
             values = {**chosen, name: xi}
             key = tuple(values[n] for n in profiles_start)
             if key not in memo:
-                memo[key] = run({**p, **values}, on)
+                memo[key] = run({**p, **with_rigs(p, values)}, on)
             return memo[key]
 
         x = [float(v) for v in v0 * points]
@@ -196,6 +196,19 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
     profiles_start = dict(profiles)
 
+    def with_rigs(p: Mapping[str, float], chosen: Mapping[str, float]) -> dict[str, float]:
+        """The profiled values, and a rig's own re-fitted value of a profiled parameter ("rig:name",
+        effects.BASE_REFIT) scaled with it: the re-fit holds that rig's difference from the tool's
+        calibrated value, so it moves with the re-calibration. Held instead, it overrode the
+        profile on its rig: on the first set's clearance case the bolted runs kept the absorbed
+        socket.k 12600 while the bar's went back to 15000."""
+        out = dict(chosen)
+        for k, v in p.items():
+            _, _, n = k.partition(":")
+            if n and n in chosen:
+                out[k] = v * chosen[n] / profiles_start[n]
+        return out
+
     def profile_run(p: dict[str, float]) -> tuple[dict[str, float], tuple[float, float, dict[str, Features]]]:
         """The profiled parameters' values at p and the run of all fitting bundles there. Each
         is profiled in turn from the values chosen before it; with more than one, a second pass
@@ -214,7 +227,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         if not rest:
             return chosen, best_run
         # the values chosen on the profile's bundles, the other fitting bundles run once with them
-        q_rest, _, f_rest = run({**p, **chosen}, rest)
+        q_rest, _, f_rest = run({**p, **with_rigs(p, chosen)}, rest)
         if q_rest >= FAILED:
             return chosen, (FAILED, FAILED, {})
         return chosen, scored({**best_run[2], **f_rest})
@@ -242,13 +255,13 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     out = {n: p[n] for n in names}
     ref, ref_f = None, {}
     if profiles:
-        out.update(profiled[best[0]])
+        out.update(with_rigs(p, profiled[best[0]]))
         # the grid's first point: magnitude 0 (the effect's lower bound, its base law), the rest
         # at their starts; a profiled candidate re-calibrates a base parameter there too
         zero = tuple(np.round(np.clip(np.where(np.arange(x0.size) == 0, 0.0, x0), 0, 1), 6))
         if zero in profiled and cache[zero][0] < FAILED:
             pz = params_of(np.array(zero))
-            ref, ref_f = {**{n: pz[n] for n in names}, **profiled[zero]}, cache[zero][2]
+            ref, ref_f = {**{n: pz[n] for n in names}, **with_rigs(pz, profiled[zero])}, cache[zero][2]
     return FitResult(label, out, best[1][1], int(nfev), best[1][2], best[1][0], ref, ref_f)
 
 
