@@ -17,13 +17,14 @@ import json
 import os
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 from impactsim.atomic import write_text
 from impactsim.diagnosis.base_calibration import BaseCalibrator
 from impactsim.diagnosis.effects import EFFECTS
 from impactsim.diagnosis.generator import generate_case
-from impactsim.diagnosis.run import diagnose
+from impactsim.diagnosis.run import default_simulator, diagnose
 
 HERE = Path(__file__).resolve().parent
 
@@ -38,6 +39,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=1000,
                    help="first case seed (the case of truth i gets seed + i): another set of cases, "
                         "to see whether the verdicts hold beyond one draw of the scatter")
+    p.add_argument("--jaw-scatter", type=float, default=0.0, help="as impactsim diagnose --jaw-scatter")
+    p.add_argument("--replicates", type=int, default=1, help="as impactsim diagnose --replicates")
     p.add_argument("--no-calibrate", action="store_true", help="FMU defaults as the base")
     p.add_argument("--calibration-evaluations", type=int, default=3)
     p.add_argument("--work", type=Path, default=HERE.parent / "results" / "bench_diagnosis")
@@ -63,7 +66,9 @@ def main(argv: list[str] | None = None) -> int:
         if not (out / "diagnosis.json").exists():
             cal = None if a.no_calibrate else BaseCalibrator(max_nfev=a.calibration_evaluations)
             diagnose(case, out, effects=cands, max_evaluations=a.max_evaluations, n_boot=a.boot,
-                     calibrator=cal)
+                     calibrator=cal, simulator_factory=partial(
+                         default_simulator, jaw_scatter=a.jaw_scatter,
+                         replicates={"hopkinson_bar": a.replicates}))
             t_diag = time.perf_counter() - t0 - t_gen
             write_text(timing, json.dumps({"diagnose_s": t_diag}))
         else:  # resumed: the time of the run that made it, if it was recorded
@@ -83,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
         took = f"{t_diag:.0f} s" if t_diag is not None else "resumed, not timed"
         print(f"{truth:>24s} -> {d['verdict']:<24s} ({took})", flush=True)
     result = {"truths": truths, "candidates": cands, "duration_scale": a.duration_scale,
-              "max_evaluations": a.max_evaluations, "calibrated_base": not a.no_calibrate, "cases": rows,
+              "max_evaluations": a.max_evaluations, "calibrated_base": not a.no_calibrate,
+              "jaw_scatter": a.jaw_scatter, "replicates": a.replicates, "cases": rows,
               "confusion": {r["truth"]: r["verdict"] for r in rows},
               "correct": sum(r["correct"] for r in rows), "n": len(rows)}
     a.out.parent.mkdir(parents=True, exist_ok=True)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from functools import partial
 from pathlib import Path
 
 from .effects import EFFECTS
@@ -22,6 +23,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    help="least-squares evaluations per base-calibration step")
     p.add_argument("--effects", help=f"comma-separated subset of {','.join(EFFECTS)}")
     p.add_argument("--max-evaluations", type=int, default=6, help="simulations per candidate fit")
+    p.add_argument("--jaw-scatter", type=float, default=0.0,
+                   help="simulate with the jaw contact's per-passage scatter on, this log-normal sigma "
+                        "on its stiffness, damping and top friction (0: off; replicates.py)")
+    p.add_argument("--replicates", type=int, default=1,
+                   help="with --jaw-scatter: runs per bar bundle, with different scatter phases, pooled")
     p.add_argument("--boot", type=int, default=200, help="bootstrap replicates of the significance rule")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_diagnose)
@@ -30,20 +36,25 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 def _diagnose(args: argparse.Namespace) -> int:
     from .base_calibration import BaseCalibrator
     from .report import ReportError
-    from .run import diagnose
+    from .run import default_simulator, diagnose
 
     effects = [e.strip() for e in args.effects.split(",")] if args.effects else None
     unknown = [e for e in effects or [] if e not in EFFECTS]
     if unknown:
         print(f"error: --effects: unknown {unknown}; expected names from {list(EFFECTS)}", file=sys.stderr)
         return 2
+    if args.jaw_scatter < 0 or args.replicates < 1:
+        print("error: --jaw-scatter must be >= 0 and --replicates >= 1", file=sys.stderr)
+        return 2
+    factory = partial(default_simulator, jaw_scatter=args.jaw_scatter,
+                      replicates={"hopkinson_bar": args.replicates})
     try:
         o = diagnose(Path(args.case), Path(args.out),
                      reference=Path(args.reference) if args.reference else None, fit=not args.no_fit,
                      effects=effects, max_evaluations=args.max_evaluations,
                      calibrator=None if args.no_calibrate else BaseCalibrator(
                          max_nfev=args.calibration_evaluations, progress=not args.no_progress),
-                     n_boot=args.boot, progress=not args.no_progress)
+                     n_boot=args.boot, progress=not args.no_progress, simulator_factory=factory)
     except (ReportError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

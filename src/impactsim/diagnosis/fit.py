@@ -24,7 +24,7 @@ from ..measurement.bundle import BundleMeta
 from .effects import CONTROL, Effect
 from .features import Features
 from .localisation import localise
-from .pipeline import simulated_features
+from .pipeline import simulated_bundle
 from .search import grid_search
 from .stats import excess_gap, sigmas
 
@@ -97,8 +97,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     def features_for(params: Mapping[str, float], bundles: Sequence[str] | None = None
                      ) -> dict[str, Features]:
         out = simulate(params) if bundles is None else simulate(params, bundles)
-        return {b: simulated_features(*out[b], metas[b], seed=seed,
-                                      noise_abs=(noise_abs or {}).get(b))[1]
+        return {b: simulated_bundle(out[b], metas[b], seed=seed, noise_abs=(noise_abs or {}).get(b))[1]
                 for b in (fit_bundles if bundles is None else bundles) if b in out}
 
     def score(f: Mapping[str, Features], bundles: Sequence[str] | None = None) -> tuple[float, float]:

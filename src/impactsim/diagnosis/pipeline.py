@@ -10,6 +10,7 @@ import numpy as np
 from ..measurement import Bundle, measurement_chain
 from ..measurement.bundle import BundleMeta
 from .features import Features, compute_features
+from .replicates import pooled
 from .segmentation import Segmentation, segment
 
 SIGNALS = ("torque_Nm", "preload_N", "thread_torque_Nm")
@@ -35,3 +36,13 @@ def simulated_features(t: np.ndarray, signals: Mapping[str, np.ndarray], meta: B
     seg = segment(ts, out, meta.rig)
     # the simulated side's own standard errors are never a normaliser: skip their bootstrap
     return seg, compute_features(seg, meta.sample_rate_hz, seed=seed, n_boot=0)
+
+
+def simulated_bundle(result: tuple | list, meta: BundleMeta, *, seed: int = 0,
+                     noise_abs: Mapping[str, float] | None = None) -> tuple[Segmentation, Features]:
+    """simulated_features of one bundle's simulation result: a (time, signals) pair, or the list
+    of them of its replicate runs (replicates.py), whose features are pooled; the segmentation
+    is then the first run's."""
+    runs = result if isinstance(result, list) else [result]
+    done = [simulated_features(t, sig, meta, seed=seed, noise_abs=noise_abs) for t, sig in runs]
+    return done[0][0], pooled([f for _, f in done])

@@ -22,8 +22,9 @@ from .effects import CONTROL, EFFECTS, SIGNATURE_ROWS, SIGNATURES, refit_space, 
 from .features import DESCRIPTIONS, Features
 from .fit import fit_effect
 from .localisation import gap, heatmap, localise
-from .pipeline import SIGNALS, bundle_features, simulated_features
+from .pipeline import SIGNALS, bundle_features, simulated_bundle
 from .ranking import MIN_DELTA_CHI2, MIN_FRACTION, RULE, rank_candidates
+from .replicates import replicated
 from .segmentation import Segmentation
 from .simulation import BundleRun, FmuSimulator, SimulationError, fmu_defaults
 from .stats import sigmas
@@ -53,9 +54,16 @@ def noise_levels(case: Case) -> dict[str, dict[str, float]]:
     return out
 
 
-def default_simulator(case: Case) -> FmuSimulator:
+def default_simulator(case: Case, *, jaw_scatter: float = 0.0, replicates: Mapping[str, int] | None = None,
+                      seed: int = 0) -> FmuSimulator:
+    """One run per bundle of the bundle's duration. With `jaw_scatter` > 0 the jaw contact's
+    per-passage scatter is on with that log-normal sigma, and the bundles of the rigs in
+    `replicates` are simulated that many times with different phases and pooled (replicates.py);
+    the phases, drawn from `seed`, are the same at every parameter value."""
     runs = {n: BundleRun(b.meta.rig, b.meta.speed, float(b.data.time_s.iloc[-1]))
             for n, b in case.bundles.items()}
+    if jaw_scatter > 0:
+        runs = replicated(runs, replicates or {}, jaw_scatter, seed)
     return FmuSimulator(runs)
 
 
@@ -136,9 +144,9 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 missing.append(f"base calibration failed ({type(e).__name__}: {e}): FMU defaults used")
         try:
             sims = simulate(base_params)
-            for name, (t, sig) in tqdm(sims.items(), desc="base features", disable=not progress):
+            for name, out in tqdm(sims.items(), desc="base features", disable=not progress):
                 if name in measured:
-                    bsegs[name], base[name] = simulated_features(t, sig, metas[name], noise_abs=noise[name])
+                    bsegs[name], base[name] = simulated_bundle(out, metas[name], noise_abs=noise[name])
         except (SimulationError, ValueError) as e:
             missing.append(f"base simulation failed: {e}")
             simulate = None
@@ -188,8 +196,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                         ) -> tuple[dict[str, Segmentation], dict[str, Features]]:
             """Segmentations and features of the holdout `bundles` simulated with `params`."""
             segs, feats = {}, {}
-            for b, (t, sig) in simulate(params, bundles).items():
-                segs[b], feats[b] = simulated_features(t, sig, metas[b], noise_abs=noise[b])
+            for b, out in simulate(params, bundles).items():
+                segs[b], feats[b] = simulated_bundle(out, metas[b], noise_abs=noise[b])
             return segs, feats
 
         refit_rigs = {k.split(":", 1)[0] for k in refit}

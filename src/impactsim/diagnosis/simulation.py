@@ -58,6 +58,9 @@ class BundleRun:
     # rig stopping the tool), `duration_s` is then only the maximum
     stop_preload_N: float | None = None
     stop_margin_s: float = 0.0
+    # replicates.py: one run per entry, each with these values on top of `fixed` (the jaw
+    # scatter's phases); the bundle's result is then the list of the runs' results
+    replicates: tuple[Mapping[str, float], ...] = ()
 
 
 @dataclass
@@ -68,13 +71,14 @@ class FmuSimulator:
     rtol: float = 1e-8
     workers: int = 2
 
-    def run_one(self, bundle: str, params: Mapping[str, float]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    def run_one(self, bundle: str, params: Mapping[str, float], extra: Mapping[str, float] | None = None
+                ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         run = self.runs[bundle]
         path = self.fmu_dir / RIG_FMU[run.rig]
         if not path.is_file():
             raise SimulationError(f"{path}: FMU missing (run `make fmus`)")
         unpacked, md, names = _fmu(str(path))
-        start = {"motor.n0_rpm": SPEED_RPM[run.speed], "solver.rtol": self.rtol, **run.fixed}
+        start = {"motor.n0_rpm": SPEED_RPM[run.speed], "solver.rtol": self.rtol, **run.fixed, **(extra or {})}
         # a parameter the rig's FMU does not have (bolt.* on the bar) cannot act there: drop it
         start.update({k: v for k, v in params.items() if k in names})
         # "rig:name" sets a parameter on that rig's runs only (a base re-fit of the bolted rig's
@@ -99,11 +103,19 @@ class FmuSimulator:
         return np.asarray(res["time"], dtype=float), sig
 
     def __call__(self, params: Mapping[str, float], bundles: Sequence[str] | None = None
-                 ) -> dict[str, tuple[np.ndarray, dict[str, np.ndarray]]]:
+                 ) -> dict[str, tuple[np.ndarray, dict[str, np.ndarray]] | list]:
+        """{bundle: (time, signals)}, or a list of them for a bundle with replicate runs."""
         names = list(self.runs) if bundles is None else [b for b in bundles if b in self.runs]
+        jobs = [(b, x) for b in names for x in (self.runs[b].replicates or (None,))]
         with ThreadPoolExecutor(max_workers=max(1, self.workers)) as pool:  # ctypes drops the GIL
-            results = list(pool.map(lambda b: self.run_one(b, params), names))
-        return dict(zip(names, results))
+            results = list(pool.map(lambda j: self.run_one(j[0], params, j[1]), jobs))
+        out: dict = {}
+        for (b, x), r in zip(jobs, results):
+            if x is None:
+                out[b] = r
+            else:
+                out.setdefault(b, []).append(r)
+        return out
 
     def restricted(self, bundles: Sequence[str]):  # noqa: ANN201 - a Simulate callable
         return lambda params: self(params, bundles)
