@@ -67,8 +67,7 @@ def main(argv: list[str] | None = None) -> int:
             cal = None if a.no_calibrate else BaseCalibrator(max_nfev=a.calibration_evaluations)
             diagnose(case, out, effects=cands, max_evaluations=a.max_evaluations, n_boot=a.boot,
                      calibrator=cal, simulator_factory=partial(
-                         default_simulator, jaw_scatter=a.jaw_scatter,
-                         replicates={"hopkinson_bar": a.replicates}))
+                         default_simulator, jaw_scatter=a.jaw_scatter, replicates=a.replicates))
             t_diag = time.perf_counter() - t0 - t_gen
             write_text(timing, json.dumps({"diagnose_s": t_diag}))
         else:  # resumed: the time of the run that made it, if it was recorded

@@ -46,8 +46,7 @@ def _diagnose(args: argparse.Namespace) -> int:
     if args.jaw_scatter < 0 or args.replicates < 1:
         print("error: --jaw-scatter must be >= 0 and --replicates >= 1", file=sys.stderr)
         return 2
-    factory = partial(default_simulator, jaw_scatter=args.jaw_scatter,
-                      replicates={"hopkinson_bar": args.replicates})
+    factory = partial(default_simulator, jaw_scatter=args.jaw_scatter, replicates=args.replicates)
     try:
         o = diagnose(Path(args.case), Path(args.out),
                      reference=Path(args.reference) if args.reference else None, fit=not args.no_fit,

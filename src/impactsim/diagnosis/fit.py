@@ -107,7 +107,8 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         return (float(np.mean(z * z)) if z.size else np.nan), excess_gap(z)
 
     refit = dict(refit or {})
-    profiles = [profile] if profile and isinstance(profile[0], str) else list(profile or [])
+    # profiled name -> its calibrated value (the profile's start and the vertex clip's centre)
+    profiles = dict([profile] if profile and isinstance(profile[0], str) else list(profile or []))
     if effect is None and not refit:
         f = features_for(dict(base))
         q, g = score(f)
@@ -169,7 +170,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         profiled parameters' values."""
         def at(xi: float) -> tuple[float, float, dict[str, Features]]:
             values = {**chosen, name: xi}
-            key = tuple(values[n] for n in profiles_start)
+            key = tuple(values[n] for n in profiles)
             if key not in memo:
                 memo[key] = run({**p, **with_rigs(p, values)}, on)
             return memo[key]
@@ -182,7 +183,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
             if np.any(qs >= FAILED) or np.ptp(xs) <= 0:
                 break
             a, b, _ = np.polyfit(xs, qs, 2)  # chi² is near quadratic in the value, not its log
-            c0 = profiles_start[name]
+            c0 = profiles[name]
             xv = float(np.clip(-b / (2 * a), c0 / PROFILE_RANGE, c0 * PROFILE_RANGE)) if a > 0 else np.nan
             if not np.isfinite(xv) or np.min(np.abs(np.array(x) - xv)) < 1e-3 * v0:
                 break
@@ -192,8 +193,6 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
                 break
         i = int(np.argmin([r[0] for r in runs]))
         return x[i], runs[i]
-
-    profiles_start = dict(profiles)
 
     def with_rigs(p: Mapping[str, float], chosen: Mapping[str, float]) -> dict[str, float]:
         """The profiled values, and a rig's own re-fitted value of a profiled parameter ("rig:name",
@@ -205,7 +204,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         for k, v in p.items():
             _, _, n = k.partition(":")
             if n and n in chosen:
-                out[k] = v * chosen[n] / profiles_start[n]
+                out[k] = v * chosen[n] / profiles[n]
         return out
 
     def profile_run(p: dict[str, float]) -> tuple[dict[str, float], tuple[float, float, dict[str, Features]]]:
@@ -213,12 +212,12 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         is profiled in turn from the values chosen before it; with more than one, a second pass
         re-profiles each on PROFILE_REFINE around its value (the first one was chosen with the
         others still at their calibrated values)."""
-        chosen = dict(profiles_start)
+        chosen = dict(profiles)
         memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]] = {}
         best_run: tuple[float, float, dict[str, Features]] = (FAILED, FAILED, {})
         passes = [PROFILE_POINTS] + ([PROFILE_REFINE] if len(profiles) > 1 else [])
         for k, points in enumerate(passes):
-            for name, v0 in profiles:
+            for name, v0 in profiles.items():
                 chosen[name], best_run = profile_one(p, chosen, name, v0 if k == 0 else chosen[name],
                                                      points, memo)
                 if best_run[0] >= FAILED:

@@ -22,6 +22,7 @@ from ..atomic import write_text
 from ..measurement import measurement_chain
 from ..measurement.chain import DEFAULT_FILTER
 from .effects import EFFECTS
+from .replicates import draw_phases
 from .simulation import SPEED_RPM, BundleRun, FmuSimulator
 
 LAYOUT = {  # bundle: (rig, speed, sample rate, duration; bolted joint: the maximum)
@@ -55,7 +56,7 @@ def _runs(seed: int, duration_scale: float) -> dict[str, BundleRun]:
     rng = np.random.default_rng(seed)
     runs = {}
     for name, (rig, speed, _, dur) in LAYOUT.items():
-        phases = {f"jaws.scatter_phase{i}": float(rng.uniform(0, 2 * np.pi)) for i in (1, 2, 3)}
+        phases = draw_phases(rng)
         # the simulation runs a little past the cut (margin + 5 ms for the filter's delay)
         # the simulation stops on the first (maybe transient) crossing: it runs on long enough
         # for the next impact, margin and filter delay

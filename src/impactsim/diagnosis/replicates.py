@@ -30,6 +30,11 @@ SCATTER_PARAMETERS = ("jaws.scatter_k", "jaws.scatter_c", "jaws.scatter_mu")
 PHASES = tuple(f"jaws.scatter_phase{i}" for i in (1, 2, 3))
 
 
+def draw_phases(rng: np.random.Generator) -> dict[str, float]:
+    """The three harmonics' phases of one record of the jaw scatter, uniform on 0..2 pi."""
+    return {p: float(rng.uniform(0, 2 * np.pi)) for p in PHASES}
+
+
 def scatter_draws(amplitude: float, count: int, seed: int) -> tuple[dict[str, float], ...]:
     """`count` sets of jaw-contact scatter parameters: the log-normal sigma `amplitude` on the
     stiffness, damping and top friction of every jaw passage, and the harmonics' phases drawn
@@ -37,8 +42,8 @@ def scatter_draws(amplitude: float, count: int, seed: int) -> tuple[dict[str, fl
     if amplitude < 0 or count < 1:
         raise ValueError(f"jaw scatter: expected amplitude >= 0 and count >= 1, got {amplitude}, {count}")
     rng = np.random.default_rng(seed)
-    return tuple({**{p: float(amplitude) for p in SCATTER_PARAMETERS},
-                  **{p: float(rng.uniform(0, 2 * np.pi)) for p in PHASES}} for _ in range(count))
+    return tuple({**{p: float(amplitude) for p in SCATTER_PARAMETERS}, **draw_phases(rng)}
+                 for _ in range(count))
 
 
 @dataclass
@@ -73,10 +78,12 @@ def pooled(parts: Sequence[Features]) -> Features:
         return parts[0]
     samples, cycles, offset = [], [], 0
     for f in parts:
+        has = "cycle" in f.cycles  # a run without a single impact has an empty, column-less table
         samples.append(f.samples.assign(cycle=f.samples.cycle + offset))
-        cycles.append(f.cycles.assign(cycle=f.cycles.cycle + offset) if "cycle" in f.cycles else f.cycles)
-        offset += int(max(f.cycles.cycle.max() if len(f.cycles) and "cycle" in f.cycles else 0,
-                          f.samples.cycle.max() if len(f.samples) else 0)) + 1
+        cycles.append(f.cycles.assign(cycle=f.cycles.cycle + offset) if has else f.cycles)
+        last = [f.samples.cycle.max() if len(f.samples) else 0,
+                f.cycles.cycle.max() if has and len(f.cycles) else 0]
+        offset += int(max(last)) + 1
     s_all = pd.concat(samples, ignore_index=True)
     keys = list(dict.fromkeys(k for f in parts for k in f.summary.index))
     rows = []
@@ -90,13 +97,13 @@ def pooled(parts: Sequence[Features]) -> Features:
             std = float(np.std(v, ddof=1)) if v.size > 1 else np.nan
         else:
             std = np.nan
-        se = [float(r.se) for r in have]
+        se = np.array([float(r.se) for r in have])
+        scatter = np.array([float(r.scatter) for r in have])
         rows.append({"state": k[0], "feature": k[1], "kind": kind, "value": float(np.mean(vals)),
-                     "std": std, "se": float(np.sqrt(np.mean(np.square(se))) / np.sqrt(len(se)))
+                     "std": std, "se": float(np.sqrt(np.mean(se ** 2) / se.size))
                      if np.all(np.isfinite(se)) else np.nan, "n": n,
-                     "scatter": float(np.nanmean([float(r.scatter) for r in have]))
-                     if np.isfinite([float(r.scatter) for r in have]).any() else np.nan,
-                     "censored": bool(any(bool(r.censored) for r in have))})
+                     "scatter": float(np.nanmean(scatter)) if np.isfinite(scatter).any() else np.nan,
+                     "censored": any(bool(r.censored) for r in have)})
     summary = pd.DataFrame(rows).set_index(["state", "feature"])
     return PooledFeatures(samples=s_all, cycles=pd.concat(cycles, ignore_index=True), summary=summary,
                           sample_rate_hz=parts[0].sample_rate_hz, parts=parts)
@@ -104,9 +111,9 @@ def pooled(parts: Sequence[Features]) -> Features:
 
 def replicated(runs: Mapping[str, BundleRun], rigs: Mapping[str, int], amplitude: float, seed: int
                ) -> dict[str, BundleRun]:
-    """`runs` with the jaw scatter of `amplitude` on and, on
-    the rigs of `rigs`, that many replicate runs per bundle (1 elsewhere), the phases drawn per
-    bundle from `seed` and then fixed for every simulation of the diagnosis."""
+    """`runs` with the jaw scatter of `amplitude` on and, on the rigs of `rigs`, that many
+    replicate runs per bundle (1 elsewhere), the phases drawn per bundle from `seed` and then
+    fixed for every simulation of the diagnosis."""
     out = {}
     for i, (name, run) in enumerate(runs.items()):
         draws = scatter_draws(amplitude, max(1, int(rigs.get(run.rig, 1))), seed + 7919 * i)

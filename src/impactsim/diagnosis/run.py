@@ -54,16 +54,17 @@ def noise_levels(case: Case) -> dict[str, dict[str, float]]:
     return out
 
 
-def default_simulator(case: Case, *, jaw_scatter: float = 0.0, replicates: Mapping[str, int] | None = None,
+def default_simulator(case: Case, *, jaw_scatter: float = 0.0, replicates: int = 1,
                       seed: int = 0) -> FmuSimulator:
     """One run per bundle of the bundle's duration. With `jaw_scatter` > 0 the jaw contact's
-    per-passage scatter is on with that log-normal sigma, and the bundles of the rigs in
-    `replicates` are simulated that many times with different phases and pooled (replicates.py);
-    the phases, drawn from `seed`, are the same at every parameter value."""
+    per-passage scatter is on with that log-normal sigma, and every bar bundle is simulated
+    `replicates` times with different phases and pooled (replicates.py); the phases, drawn from
+    `seed`, are the same at every parameter value. A bolted bundle runs once: its record is one
+    whole tightening, and its runs are the costlier ones."""
     runs = {n: BundleRun(b.meta.rig, b.meta.speed, float(b.data.time_s.iloc[-1]))
             for n, b in case.bundles.items()}
     if jaw_scatter > 0:
-        runs = replicated(runs, replicates or {}, jaw_scatter, seed)
+        runs = replicated(runs, {"hopkinson_bar": replicates}, jaw_scatter, seed)
     return FmuSimulator(runs)
 
 
