@@ -168,13 +168,13 @@ def test_a_calibrated_parameter_that_absorbed_the_effect_is_profiled() -> None:
     assert held.reference is None and prof.reference["motor.sag_V_per_kJ"] == 0.0
     assert prof.reference["tool.k"] == pytest.approx(0.90625e4, rel=0.03) and prof.reference_features
 
-    # as in a diagnosis: k re-calibrated on the calibrate bundle (d1) with the sag on, the other
-    # fitting bundle (d2, a faster tool) run once per search point with the k chosen there
-    runs: list[tuple[str, ...]] = []
+    # as in a diagnosis: k re-calibrated on the calibrate bundle (d1) with the sag on, then once
+    # more close by on both fitting bundles (d2, a faster tool); no run is ever repeated
+    runs: list[tuple[tuple[str, ...], tuple]] = []
 
     def simulate2(params, bundles=None):
         bundles = tuple(bundles or ("d1", "d2"))
-        runs.append(bundles)
+        runs.append((bundles, tuple(sorted(params.items()))))
         out = {}
         sag = params["motor.sag_V_per_kJ"] / 100.0 if params.get("motor.battery_sag") else 0.0
         for b, dt in (("d1", 0.025), ("d2", 0.02)):
@@ -191,8 +191,11 @@ def test_a_calibrated_parameter_that_absorbed_the_effect_is_profiled() -> None:
                      max_evaluations=10, profile=("tool.k", calibrated["tool.k"]), profile_bundles=["d1"])
     assert two.parameters["motor.sag_V_per_kJ"] == pytest.approx(50.0, abs=8.0)
     assert two.parameters["tool.k"] == pytest.approx(1e4, rel=0.04)
-    assert all(r in {("d1",), ("d2",)} for r in runs)
-    assert runs.count(("d2",)) == two.evaluations and runs.count(("d1",)) >= 3 * two.evaluations
+    on_d1 = [b for b, _ in runs].count(("d1",))
+    with_d2 = [p for b, p in runs if "d2" in b]
+    assert on_d1 >= 3 * two.evaluations and two.evaluations <= len(with_d2) <= 5 * two.evaluations
+    done = [(b, p) for bs, p in runs for b in bs]
+    assert len(done) == len(set(done))
 
 
 def test_the_profile_reaches_a_calibrated_value_almost_twice_off() -> None:

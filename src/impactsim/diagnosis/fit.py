@@ -45,9 +45,13 @@ from .stats import excess_gap, sigmas
 # 15.4); from the grid the profile reaches 0.00116 (0.57), and the fit stays at 12.5.
 PROFILE_POINTS = 2.0 ** np.linspace(-1.0, 1.0, 5)  # calibrated value x 1/2 ... 2, then vertices
 PROFILE_RANGE = 4.0  # a vertex stays within calibrated value x [1/r, r]
-# several profiled parameters: a second pass over each, around its value from the first (the
-# first parameter was profiled with the others at their calibrated values: on a test train whose
-# calibration bent peak level and pulse width, the level went to 0.94 of its truth that way)
+# then a second pass over each, around its value from the first, on all fitting bundles. With
+# several, the first was profiled with the others at their calibrated values (on a test train
+# whose calibration bent peak level and pulse width, the level went to 0.94 of its truth that
+# way). And the calibrate bundle alone is as rugged in these parameters as the fit (README): on
+# the first set's clearance case it chose socket.k 17900, a grid point, where the fitting bundles
+# together have their minimum near the truth 15000 (chi²/N 2.10 against 0.89 at clearance 0.0124);
+# scored on all of them, the fit went to clearance 0.0145 and socket.k 15200 (truth 0.0135, 15000).
 PROFILE_REFINE = 2.0 ** np.array([-0.25, 0.0, 0.25])
 
 
@@ -89,16 +93,36 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     (name, calibrated value), or several: base parameters re-fitted (PROFILE_POINTS and a
     parabola's vertex, one after the other, each from the values chosen before it) at every
     point the search evaluates, on `profile_bundles` (the calibrate bundles: it re-does the base
-    calibration of those parameters with the effect on; None: all fitting bundles), after which
-    the other fitting bundles run once with the chosen values; `simulate` is then also called
-    as simulate(params, bundles)."""
+    calibration of those parameters with the effect on; None: all fitting bundles), then each
+    once more close by (PROFILE_REFINE) on all fitting bundles. `simulate` is also called as
+    simulate(params, bundles) (a profile, or runs of some bundles only where the others' runs
+    are known: a bundle is never simulated twice with the parameters that reach it)."""
     sig = sigma if sigma is not None else sigmas(measured, {})
+    rigs = {metas[b].rig for b in fit_bundles}
+    # a bundle's features by the parameters that reach its run: a "rig:name" of another rig
+    # does not (simulation.py), so a probe of the bolted rig's re-fit, or the profile's runs of
+    # the bar at values it has already tried, re-uses the bar runs instead of repeating them
+    done: dict[tuple[str, tuple], Features] = {}
+
+    def reaching(b: str, params: Mapping[str, float]) -> tuple:
+        def reaches(k: str) -> bool:
+            rig, scoped, _ = k.partition(":")
+            return not scoped or rig == metas[b].rig or rig not in rigs
+        return tuple(sorted((k, float(v)) for k, v in params.items() if reaches(k)))
 
     def features_for(params: Mapping[str, float], bundles: Sequence[str] | None = None
                      ) -> dict[str, Features]:
-        out = simulate(params) if bundles is None else simulate(params, bundles)
-        return {b: simulated_bundle(out[b], metas[b], seed=seed, noise_abs=(noise_abs or {}).get(b))[1]
-                for b in (fit_bundles if bundles is None else bundles) if b in out}
+        want = list(fit_bundles if bundles is None else bundles)
+        keys = {b: (b, reaching(b, params)) for b in want}
+        todo = [b for b in want if keys[b] not in done]
+        if todo:
+            # a simulate of the whole fit set may take the parameters alone (tests, the control)
+            out = simulate(params) if bundles is None and len(todo) == len(want) else simulate(params, todo)
+            for b in todo:
+                if b in out:
+                    done[keys[b]] = simulated_bundle(out[b], metas[b], seed=seed,
+                                                     noise_abs=(noise_abs or {}).get(b))[1]
+        return {b: done[keys[b]] for b in want if keys[b] in done}
 
     def score(f: Mapping[str, Features], bundles: Sequence[str] | None = None) -> tuple[float, float]:
         t = localise({b: measured[b] for b in (bundles or fit_bundles) if b in measured}, f, sig)
@@ -157,22 +181,21 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
         return scored(f, bundles)
 
     on = [b for b in (profile_bundles or []) if b in fit_bundles] or None  # the profile's bundles
-    rest = [b for b in fit_bundles if on and b not in on]
 
     def profile_one(p: dict[str, float], chosen: dict[str, float], name: str, v0: float, points: np.ndarray,
-                    memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]]
-                    ) -> tuple[float, tuple[float, float, dict[str, Features]]]:
+                    memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]],
+                    bundles: list[str] | None) -> tuple[float, tuple[float, float, dict[str, Features]]]:
         """One profiled parameter's best value at p and that run (comment at PROFILE_POINTS):
         the grid v0 * points, then the vertex of the parabola through its best three points,
         once more if the first vertex lay outside them (a sharp chi² between two grid points, or
         beyond the grid's end: the calibration's value can be more than 2x off), the other
-        profiled parameters at their `chosen` values. `memo`: the runs at p so far, by the
-        profiled parameters' values."""
+        profiled parameters at their `chosen` values, scored on `bundles` (None: all fitting
+        bundles). `memo`: the runs at p on them so far, by the profiled parameters' values."""
         def at(xi: float) -> tuple[float, float, dict[str, Features]]:
             values = {**chosen, name: xi}
             key = tuple(values[n] for n in profiles)
             if key not in memo:
-                memo[key] = run({**p, **with_rigs(p, values)}, on)
+                memo[key] = run({**p, **with_rigs(p, values)}, bundles)
             return memo[key]
 
         x = [float(v) for v in v0 * points]
@@ -209,26 +232,18 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
     def profile_run(p: dict[str, float]) -> tuple[dict[str, float], tuple[float, float, dict[str, Features]]]:
         """The profiled parameters' values at p and the run of all fitting bundles there. Each
-        is profiled in turn from the values chosen before it; with more than one, a second pass
-        re-profiles each on PROFILE_REFINE around its value (the first one was chosen with the
-        others still at their calibrated values)."""
+        is profiled in turn on the profile's bundles (PROFILE_POINTS) from the values chosen
+        before it, then each once more on all fitting bundles (PROFILE_REFINE around its value):
+        see the comment at PROFILE_REFINE."""
         chosen = dict(profiles)
-        memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]] = {}
         best_run: tuple[float, float, dict[str, Features]] = (FAILED, FAILED, {})
-        passes = [PROFILE_POINTS] + ([PROFILE_REFINE] if len(profiles) > 1 else [])
-        for k, points in enumerate(passes):
-            for name, v0 in profiles.items():
-                chosen[name], best_run = profile_one(p, chosen, name, v0 if k == 0 else chosen[name],
-                                                     points, memo)
+        for points, bundles in ((PROFILE_POINTS, on), (PROFILE_REFINE, None)):
+            memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]] = {}
+            for name in profiles:
+                chosen[name], best_run = profile_one(p, chosen, name, chosen[name], points, memo, bundles)
                 if best_run[0] >= FAILED:
                     return chosen, best_run
-        if not rest:
-            return chosen, best_run
-        # the values chosen on the profile's bundles, the other fitting bundles run once with them
-        q_rest, _, f_rest = run({**p, **with_rigs(p, chosen)}, rest)
-        if q_rest >= FAILED:
-            return chosen, (FAILED, FAILED, {})
-        return chosen, scored({**best_run[2], **f_rest})
+        return chosen, best_run
 
     def objective(u: np.ndarray) -> float:
         key = tuple(np.round(np.clip(u, 0, 1), 6))

@@ -183,15 +183,16 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             on = [b for b in bundles if metas[b].rig in rigs_]
             return on, {b: base[b] for b in bundles if b not in on and b in base}
 
-        def budget(fit_on: list[str], n_own: int = 1) -> int:
+        def budget(fit_on: list[str], n_fitted: int = 1) -> int:
             """max_evaluations counts simulations of all fitting bundles: a fit that simulates
             only some of them (the others are base runs) gets as many more evaluations as that
             saves, e.g. 3x for an effect of the bolted rig alone; and at least max_evaluations
-            per own parameter. Six for two parameters is a 3-point grid on each and nothing
-            else: the anvil torsion mode, which acts on both rigs, stopped on that cross at the
-            grid's k_t and jaw_fraction's bound on both benchmark sets (second set: holdout
-            reduction 0.48; with 14 evaluations 0.63)."""
-            return max(1, max_evaluations * len(fit_b) // max(1, len(fit_on)), max_evaluations * n_own)
+            per fitted parameter, its own and the re-fitted base ones. Six for two parameters
+            is a 3-point grid on each and nothing else: the anvil torsion mode, which acts on
+            both rigs, stopped on that cross at the grid's k_t and jaw_fraction's bound on both
+            benchmark sets; with 12, the re-fitted bolt-head inertia never moved from the
+            control's value, which had absorbed part of the mode (0.68 of the truth)."""
+            return max(1, max_evaluations * len(fit_b) // max(1, len(fit_on)), max_evaluations * n_fitted)
 
         def holdout_run(params: Mapping[str, float], bundles: list[str]
                         ) -> tuple[dict[str, Segmentation], dict[str, Features]]:
@@ -208,9 +209,9 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             try:
                 fit_on, kept = acting(refit_rigs, fit_b)
                 hold_on, kept_h = acting(refit_rigs, hold)
-                res0 = fit_effect(None, lambda p: simulate(p, fit_on), measured, metas, fit_on, base_params,
-                                  max_evaluations=budget(fit_on), noise_abs=noise, refit=refit,
-                                  sigma=sigma_base)
+                res0 = fit_effect(None, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
+                                  base_params, max_evaluations=budget(fit_on), noise_abs=noise,
+                                  refit=refit, sigma=sigma_base)
                 csegs[CONTROL], hold_f = holdout_run({**base_params, **res0.parameters}, hold_on)
                 control = {"parameters": res0.parameters,
                            "features": {**kept, **kept_h, **res0.features, **hold_f}}
@@ -230,10 +231,11 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 # only a calibrated value can have absorbed the effect (fit.py, above PROFILE_POINTS);
                 # it is re-calibrated on the calibrate bundles with the effect on
                 prof = [(n, float(base_params[n])) for n in eff.profile if n in base_params]
+                n_fitted = len(eff.parameters) + len(refit)
                 res = fit_effect(eff, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
-                                 base_params, max_evaluations=budget(fit_on, len(eff.parameters)),
-                                 noise_abs=noise, refit=refit,
-                                 sigma=sigma_base, profile=prof, profile_bundles=case.calibrate)
+                                 base_params, max_evaluations=budget(fit_on, n_fitted),
+                                 noise_abs=noise, refit=refit, sigma=sigma_base, profile=prof,
+                                 profile_bundles=case.calibrate)
                 segs, hold_f = holdout_run({**base_params, eff.flag: 1.0, **res.parameters}, hold_on)
                 feats = {**kept, **kept_h, **res.features, **hold_f}
                 ref = None

@@ -15,12 +15,18 @@ range) jump to one side, and a minimiser at the far side gets clipped at the edg
    lower preload): their minimum lies in a diagonal valley, along which one-parameter steps
    only zigzag (a TFP fit stalled at chi²/N 0.70 that way and reaches 0.47 with it, 0.46 at the
    truth; from other start values it still stalls: the valley is curved);
-4. with budget left: parabolic refinements, one parameter at a time, the gridded ones until
-   they converge, then all (the vertex of the parabola through the best point and its
-   neighbours on that line, kept inside their bracket); a parameter without points on the line
-   first gets two probes a quarter range either side (or as far as the nearest value tried
-   elsewhere; `NEAR` for one that was not gridded);
+4. with budget left: parabolic refinements, one parameter at a time, all of them in turn (the
+   vertex of the parabola through the best point and its neighbours on that line, kept inside
+   their bracket; past the best point if it is the line's end); a parameter without points on
+   the line first gets two probes a quarter range either side (or as far as the nearest value
+   tried elsewhere; `NEAR` for one that was not gridded);
    with two gridded parameters each round starts with a surrogate step.
+   The not-gridded ones (base parameters re-fitted at the control's values) take their turn
+   from the first round, not after the gridded ones have converged: fitted without the
+   effect, the control's values have absorbed some of it (the second set's anvil case: its
+   bolt-head inertia 0.68 of the truth), and in a chi² as rugged as these the gridded
+   parameters took every evaluation left creeping by 1-4 % of their range (holdout reduction
+   0.48; refined in turn 0.62).
 
 Parabola and quadratic are fitted in the parameter's own value, not in the unit box: a
 magnitude searched on a square-root scale (`power` 2: value ~ u²) has a chi² about quadratic in
@@ -44,6 +50,7 @@ TOL = 0.02  # a bracket this narrow (of the unit range) is converged
 # control's value): a quarter range, in log scale a factor 2.4 in the bolt-head inertia, raised a
 # TFP fit's chi²/N from 0.44 to 28-105 with three of its 18 evaluations
 NEAR = 0.05
+GOLDEN = 1.618  # outward step past the best point at the end of its line, x the last spacing
 
 
 def _grid(n: int, start: float, pinned: bool) -> np.ndarray:
@@ -156,7 +163,16 @@ class _Search:
             t_new = tb - 0.5 * ((tb - ta) ** 2 * (fb - fc) - (tb - tc) ** 2 * (fb - fa)) / (
                 (tb - ta) * (fb - fc) - (tb - tc) * (fb - fa))
             x_new = t_new ** (1 / pw) if t_new >= 0 else np.nan
-        if not (np.isfinite(x_new) and a <= x_new <= c):
+        end = j in (0, u.size - 1) and 0.0 < u[j] < 1.0
+        if end and not (np.isfinite(x_new) and a <= x_new <= c):
+            # the best at the end of its line, inside the box: the minimum lies beyond it. Step
+            # outwards (the last spacing x golden ratio, or to the vertex if nearer); halving back
+            # inwards only crept (the anvil's re-fitted head inertia stayed at 0.79 of its truth)
+            step = GOLDEN * (u[j] - (u[1] if j == 0 else u[-2]))
+            if np.isfinite(x_new) and 0 < (x_new - u[j]) / step < 1:
+                step = x_new - u[j]
+            x_new = float(np.clip(u[j] + step, 0.0, 1.0))
+        elif not (np.isfinite(x_new) and a <= x_new <= c):
             # not convex or vertex outside: halve the step from the best towards its better neighbour
             nb = [k for k in (j - 1, j + 1) if 0 <= k < u.size]
             x_new = 0.5 * (u[j] + u[min(nb, key=lambda k: v[k])])
@@ -202,16 +218,16 @@ def grid_search(f: Objective, x0: Sequence[float], budget: int,
         plane = (0, 1) if n_grid > 1 else None
         if plane and s.left() > 1:
             s.off_axis(plane)
-        # the gridded coordinates until they converge, then all: the others start at an optimum
-        # of their own (the control's) and are probed close by
-        for dims in ([list(range(n_grid))] + ([list(range(x0.size))] if x0.size > n_grid else [])):
-            stalled, k = 0, 0
-            while s.left() > 0 and stalled < len(dims):
-                d = dims[k % len(dims)]
-                if plane and d == 0 and s.surrogate(plane):
-                    stalled = 0
-                    continue
-                stalled = 0 if s.refine(d, 0.25 if d < n_grid else NEAR) else stalled + 1
-                k += 1
+        # then all coordinates in turn (module docstring, 4.); the not-gridded ones start at an
+        # optimum of their own (the control's) and are probed close by
+        dims = list(range(x0.size))
+        stalled, k = 0, 0
+        while s.left() > 0 and stalled < len(dims):
+            d = dims[k % len(dims)]
+            if plane and d == 0 and s.surrogate(plane):
+                stalled = 0
+                continue
+            stalled = 0 if s.refine(d, 0.25 if d < n_grid else NEAR) else stalled + 1
+            k += 1
     bk = tuple(np.round(s.best, 6))
     return s.best, s.seen.get(bk, np.inf), len(s.seen)
