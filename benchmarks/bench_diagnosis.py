@@ -53,6 +53,8 @@ def main(argv: list[str] | None = None) -> int:
     bad = [t for t in truths + cands if t not in every]
     if bad:
         p.error(f"unknown effect(s) {bad}; expected none or one of {list(EFFECTS)}")
+    if a.replicates > 1 and a.jaw_scatter == 0:
+        p.error("--replicates > 1 needs --jaw-scatter > 0 (without the scatter the replicates are identical)")
     for truth in truths:
         case = a.work / "cases" / f"case_{truth}"
         out = a.work / "diagnoses" / f"case_{truth}"

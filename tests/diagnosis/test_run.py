@@ -147,3 +147,11 @@ def test_candidates_are_judged_against_the_base_refit_control(tmp_path: Path) ->
     assert all("bolted_joint:boltHead.J" in r["parameters"] for r in d["ranking"])
     assert d["verdict"] == "none" and "relative to the control" in d["significance_rule"]
     assert "Judged against a control" in o.html_path.read_text()
+
+
+def test_replicates_without_scatter_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """K identical runs would cost K times for nothing: the command says what is missing."""
+    from impactsim.cli import main
+
+    assert main(["diagnose", str(tmp_path), "--out", str(tmp_path / "o"), "--replicates", "3"]) == 2
+    assert "--jaw-scatter" in capsys.readouterr().err and not (tmp_path / "o").exists()

@@ -46,6 +46,11 @@ def _diagnose(args: argparse.Namespace) -> int:
     if args.jaw_scatter < 0 or args.replicates < 1:
         print("error: --jaw-scatter must be >= 0 and --replicates >= 1", file=sys.stderr)
         return 2
+    if args.replicates > 1 and args.jaw_scatter == 0:
+        # without scatter every replicate run is the same run: K times the cost for nothing
+        print("error: --replicates > 1 needs --jaw-scatter > 0 (without the scatter the replicate "
+              "runs are identical)", file=sys.stderr)
+        return 2
     factory = partial(default_simulator, jaw_scatter=args.jaw_scatter, replicates=args.replicates)
     try:
         o = diagnose(Path(args.case), Path(args.out),
