@@ -45,14 +45,17 @@ from .stats import excess_gap, sigmas
 # 15.4); from the grid the profile reaches 0.00116 (0.57), and the fit stays at 12.5.
 PROFILE_POINTS = 2.0 ** np.linspace(-1.0, 1.0, 5)  # calibrated value x 1/2 ... 2, then vertices
 PROFILE_RANGE = 4.0  # a vertex stays within calibrated value x [1/r, r]
-# then a second pass over each, around its value from the first, on all fitting bundles. With
-# several, the first was profiled with the others at their calibrated values (on a test train
-# whose calibration bent peak level and pulse width, the level went to 0.94 of its truth that
-# way). And the calibrate bundle alone is as rugged in these parameters as the fit (README): on
-# the first set's clearance case it chose socket.k 17900, a grid point, where the fitting bundles
-# together have their minimum near the truth 15000 (chi²/N 2.10 against 0.89 at clearance 0.0124);
-# scored on all of them, the fit went to clearance 0.0145 and socket.k 15200 (truth 0.0135, 15000).
+# several profiled parameters: a second pass over each, around its value from the first (the
+# first parameter was profiled with the others at their calibrated values: on a test train whose
+# calibration bent peak level and pulse width, the level went to 0.94 of its truth that way)
 PROFILE_REFINE = 2.0 ** np.array([-0.25, 0.0, 0.25])
+# PROFILE_POLISH: at the search's best point (and at the magnitude-0 reference) each profiled
+# value once more on PROFILE_REFINE around it, scored on all fitting bundles. The calibrate
+# bundle alone is as rugged in these parameters as the fit (README): on the first set's
+# clearance case it chose socket.k 17900, a grid point, where the fitting bundles together have
+# their minimum near the truth 15000 (chi²/N 2.10 against 0.89 at clearance 0.0124). Scoring
+# every search point's profile on all of them found clearance 0.0145 and socket.k 15200 (truth
+# 0.0135, 15000) but doubled the cost of a profiled candidate; the polish costs one pass.
 
 
 Signals = tuple[np.ndarray, Mapping[str, np.ndarray]]
@@ -93,8 +96,9 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     (name, calibrated value), or several: base parameters re-fitted (PROFILE_POINTS and a
     parabola's vertex, one after the other, each from the values chosen before it) at every
     point the search evaluates, on `profile_bundles` (the calibrate bundles: it re-does the base
-    calibration of those parameters with the effect on; None: all fitting bundles), then each
-    once more close by (PROFILE_REFINE) on all fitting bundles. `simulate` is also called as
+    calibration of those parameters with the effect on; None: all fitting bundles), then the
+    other fitting bundles run once with the chosen values; at the best point each is polished
+    on all fitting bundles (PROFILE_POLISH). `simulate` is also called as
     simulate(params, bundles) (a profile, or runs of some bundles only where the others' runs
     are known: a bundle is never simulated twice with the parameters that reach it)."""
     sig = sigma if sigma is not None else sigmas(measured, {})
@@ -232,17 +236,33 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
     def profile_run(p: dict[str, float]) -> tuple[dict[str, float], tuple[float, float, dict[str, Features]]]:
         """The profiled parameters' values at p and the run of all fitting bundles there. Each
-        is profiled in turn on the profile's bundles (PROFILE_POINTS) from the values chosen
-        before it, then each once more on all fitting bundles (PROFILE_REFINE around its value):
-        see the comment at PROFILE_REFINE."""
+        is profiled in turn on the profile's bundles from the values chosen before it; with more
+        than one, a second pass re-profiles each on PROFILE_REFINE around its value (the first
+        one was chosen with the others still at their calibrated values). Then the other fitting
+        bundles run once with the chosen values."""
         chosen = dict(profiles)
+        memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]] = {}
         best_run: tuple[float, float, dict[str, Features]] = (FAILED, FAILED, {})
-        for points, bundles in ((PROFILE_POINTS, on), (PROFILE_REFINE, None)):
-            memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]] = {}
+        passes = [PROFILE_POINTS] + ([PROFILE_REFINE] if len(profiles) > 1 else [])
+        for points in passes:
             for name in profiles:
-                chosen[name], best_run = profile_one(p, chosen, name, chosen[name], points, memo, bundles)
+                chosen[name], best_run = profile_one(p, chosen, name, chosen[name], points, memo, on)
                 if best_run[0] >= FAILED:
                     return chosen, best_run
+        return chosen, (best_run if on is None else run({**p, **with_rigs(p, chosen)}))
+
+    def polished(p: dict[str, float], chosen: Mapping[str, float]
+                 ) -> tuple[dict[str, float], tuple[float, float, dict[str, Features]]]:
+        """The profiled values at p once more, each on PROFILE_REFINE around its value from the
+        search, scored on all fitting bundles (comment at PROFILE_POLISH); its centre is the
+        search's run, so the fit can only improve."""
+        chosen = dict(chosen)
+        memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]] = {}
+        best_run: tuple[float, float, dict[str, Features]] = (FAILED, FAILED, {})
+        for name in profiles:
+            chosen[name], best_run = profile_one(p, chosen, name, chosen[name], PROFILE_REFINE, memo, None)
+            if best_run[0] >= FAILED:
+                break
         return chosen, best_run
 
     def objective(u: np.ndarray) -> float:
@@ -267,15 +287,25 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     p = params_of(u)
     out = {n: p[n] for n in names}
     ref, ref_f = None, {}
+    result = best[1]
     if profiles:
-        out.update(with_rigs(p, profiled[best[0]]))
+        chosen, polish = polished(p, profiled[best[0]])
+        if polish[0] < result[0]:
+            result = polish
+        else:
+            chosen = profiled[best[0]]
+        out.update(with_rigs(p, chosen))
         # the grid's first point: magnitude 0 (the effect's lower bound, its base law), the rest
-        # at their starts; a profiled candidate re-calibrates a base parameter there too
+        # at their starts; a profiled candidate re-calibrates a base parameter there too, polished
+        # alike, so that the polish earns the effect nothing against it
         zero = tuple(np.round(np.clip(np.where(np.arange(x0.size) == 0, 0.0, x0), 0, 1), 6))
         if zero in profiled and cache[zero][0] < FAILED:
             pz = params_of(np.array(zero))
-            ref, ref_f = {**{n: pz[n] for n in names}, **with_rigs(pz, profiled[zero])}, cache[zero][2]
-    return FitResult(label, out, best[1][1], int(nfev), best[1][2], best[1][0], ref, ref_f)
+            cz, polish_z = polished(pz, profiled[zero])
+            if polish_z[0] >= cache[zero][0]:
+                cz, polish_z = profiled[zero], cache[zero]
+            ref, ref_f = {**{n: pz[n] for n in names}, **with_rigs(pz, cz)}, polish_z[2]
+    return FitResult(label, out, result[1], int(nfev), result[2], result[0], ref, ref_f)
 
 
 FAILED = 1e12  # objective of a simulation that failed: worse than any real chi² / N

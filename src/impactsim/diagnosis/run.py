@@ -183,16 +183,18 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             on = [b for b in bundles if metas[b].rig in rigs_]
             return on, {b: base[b] for b in bundles if b not in on and b in base}
 
-        def budget(fit_on: list[str], n_fitted: int = 1) -> int:
+        def budget(fit_on: list[str], n_own: int = 1, n_refit: int = 0) -> int:
             """max_evaluations counts simulations of all fitting bundles: a fit that simulates
             only some of them (the others are base runs) gets as many more evaluations as that
             saves, e.g. 3x for an effect of the bolted rig alone; and at least max_evaluations
-            per fitted parameter, its own and the re-fitted base ones. Six for two parameters
-            is a 3-point grid on each and nothing else: the anvil torsion mode, which acts on
-            both rigs, stopped on that cross at the grid's k_t and jaw_fraction's bound on both
-            benchmark sets; with 12, the re-fitted bolt-head inertia never moved from the
-            control's value, which had absorbed part of the mode (0.68 of the truth)."""
-            return max(1, max_evaluations * len(fit_b) // max(1, len(fit_on)), max_evaluations * n_fitted)
+            per own parameter and half that per re-fitted base one. Six for two parameters is a
+            3-point grid on each and nothing else: the anvil torsion mode, which acts on both
+            rigs, stopped on that cross at the grid's k_t and jaw_fraction's bound on both
+            benchmark sets; with 12, its re-fitted bolt-head inertia never moved from the
+            control's value, which had absorbed part of the mode (0.68 of the truth); with 18
+            it reached 0.81 and the fit's chi²/N went from 20.0 to 14.9 (24 found the same)."""
+            return max(1, max_evaluations * len(fit_b) // max(1, len(fit_on)),
+                       max_evaluations * n_own + max_evaluations // 2 * n_refit)
 
         def holdout_run(params: Mapping[str, float], bundles: list[str]
                         ) -> tuple[dict[str, Segmentation], dict[str, Features]]:
@@ -231,9 +233,11 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 # only a calibrated value can have absorbed the effect (fit.py, above PROFILE_POINTS);
                 # it is re-calibrated on the calibrate bundles with the effect on
                 prof = [(n, float(base_params[n])) for n in eff.profile if n in base_params]
-                n_fitted = len(eff.parameters) + len(refit)
+                # a profiled evaluation is itself a fit of the profiled parameters (7-17 runs of
+                # the calibrate bundles): the re-fitted ones are not counted there
+                n_refit = 0 if prof else len(refit)
                 res = fit_effect(eff, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
-                                 base_params, max_evaluations=budget(fit_on, n_fitted),
+                                 base_params, max_evaluations=budget(fit_on, len(eff.parameters), n_refit),
                                  noise_abs=noise, refit=refit, sigma=sigma_base, profile=prof,
                                  profile_bundles=case.calibrate)
                 segs, hold_f = holdout_run({**base_params, eff.flag: 1.0, **res.parameters}, hold_on)
