@@ -155,3 +155,15 @@ def test_replicates_without_scatter_are_refused(tmp_path: Path, capsys: pytest.C
 
     assert main(["diagnose", str(tmp_path), "--out", str(tmp_path / "o"), "--replicates", "3"]) == 2
     assert "--jaw-scatter" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_candidate_fits_start_in_the_given_order() -> None:
+    """The diagnosis hands the costliest fits to Dask first; with one worker the start order is
+    the whole schedule."""
+    from impactsim.diagnosis.run import _parallel
+
+    started: list[str] = []
+    items = ["socket_backlash", "battery_sag", "anvil_torsion_mode", "thread_friction_preload",
+             "head_misalignment", "a", "b", "c", "d", "e", "f"]
+    out = _parallel(lambda it: started.append(it) or it.upper(), items, 1, progress=False)
+    assert started == items and out == [it.upper() for it in items]

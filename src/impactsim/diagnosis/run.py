@@ -250,8 +250,21 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             except (SimulationError, ValueError) as e:
                 return name, f"{name}: fit failed: {e}"
 
+        def cost(name: str) -> int:
+            """Bundle simulations a candidate's fit is expected to take: its budget times the
+            bundles it runs, and a profiled evaluation's profile (about 7 runs of the calibrate
+            bundles per profiled parameter)."""
+            eff = EFFECTS[name]
+            fit_on, _ = acting(set(eff.rigs) | refit_rigs, fit_b)
+            prof = [n for n in eff.profile if n in base_params]
+            runs = len(fit_on) + 7 * len(prof) * len(case.calibrate)
+            return budget(fit_on, len(eff.parameters), 0 if prof else len(refit)) * runs
+
         refs: dict[str, dict[str, Features]] = {}
-        for name, out in _parallel(try_one, names, workers, progress):
+        # the costliest fits first, so that no worker idles at the end while one long fit runs
+        # alone (the clearance, with two profiled parameters, had started last)
+        done = dict(_parallel(try_one, sorted(names, key=cost, reverse=True), workers, progress))
+        for name, out in ((n, done[n]) for n in names):
             if isinstance(out, str):
                 missing.append(out)
             else:
@@ -277,7 +290,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
 
 def _parallel(fn: Callable, items: list[str], workers: int, progress: bool) -> list:
     """fn over items on Dask's threaded scheduler (the FMU runs are C code called through ctypes,
-    which releases the GIL, so candidate fits overlap), with a tqdm bar per finished item."""
+    which releases the GIL, so candidate fits overlap), started in the items' order, with a tqdm
+    bar per finished item."""
     import dask
     from dask.callbacks import Callback
 
@@ -288,7 +302,10 @@ def _parallel(fn: Callable, items: list[str], workers: int, progress: bool) -> l
             if str(key[0] if isinstance(key, tuple) else key).startswith("try_one"):
                 bar.update(1)
 
-    tasks = [dask.delayed(fn)(it, dask_key_name=f"try_one-{i}") for i, it in enumerate(items)]
+    # the threaded scheduler starts independent tasks by descending key: the first item gets
+    # the largest, so they start in the items' order
+    tasks = [dask.delayed(fn)(it, dask_key_name=f"try_one-{len(items) - i:03d}")
+             for i, it in enumerate(items)]
     with _Bar():
         out = dask.compute(*tasks, scheduler="threads", num_workers=max(1, workers))
     bar.close()
