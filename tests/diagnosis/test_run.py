@@ -167,3 +167,25 @@ def test_candidate_fits_start_in_the_given_order() -> None:
              "head_misalignment", "a", "b", "c", "d", "e", "f"]
     out = _parallel(lambda it: started.append(it) or it.upper(), items, 1, progress=False)
     assert started == items and out == [it.upper() for it in items]
+
+
+def test_a_candidate_is_not_credited_with_a_better_base_refit(tmp_path: Path) -> None:
+    """The control re-fits the bolt-head inertia with a small budget and stops at a grid point;
+    a candidate that does nothing here (the stand-in engine has no hand) re-fits it with more
+    evaluations and lands nearer the truth (3.6e-5 against 3e-5; truth 4e-5), which alone
+    explained 641 of the holdout chi². The control takes that value too (a base-only point that
+    fits the fitting bundles better), so the candidate explains nothing."""
+    from impactsim.diagnosis.generator import generate_case
+
+    case = generate_case(tmp_path / "c", None, seed=3, simulator=fake_engine,
+                         parameters={"bolted_joint:boltHead.J": 4e-5},
+                         bundles=["hb_medium", "bj_medium", "bj_fast"])
+    o = diagnose(case, tmp_path / "out", simulator_factory=lambda c: fake_engine,
+                 effects=["hand_reaction"], max_evaluations=4, n_boot=100, progress=False)
+    d = json.loads(o.json_path.read_text())
+    top = d["ranking"][0]
+    j_ctl = d["control"]["parameters"]["bolted_joint:boltHead.J"]
+    assert j_ctl == pytest.approx(top["parameters"]["bolted_joint:boltHead.J"]) and j_ctl > 3.1e-5
+    assert top["delta_chi2"] == pytest.approx(0.0, abs=1e-6)
+    assert top["reduction"] == pytest.approx(0.0, abs=1e-9)
+    assert d["verdict"] == "none"

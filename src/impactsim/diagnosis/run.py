@@ -204,6 +204,33 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 segs[b], feats[b] = simulated_bundle(out, metas[b], noise_abs=noise[b])
             return segs, feats
 
+        def _best_control(ctl: dict, fitted: list[Mapping[str, float]], names_: list[str]) -> dict:
+            """The control at its own re-fitted base values or at any candidate's, whichever fits
+            the fitting bundles best, without an effect. A candidate's search refines the same
+            base parameters with a budget of its own; where it finds better values, the control
+            could have had them too, and the candidate must not be credited with them. On
+            ex_stribeck the hand reaction, at the same grip as before, moved the control's
+            bolt-head inertia off its bound (3.6e-5 against 3e-5) and became significant by 163
+            holdout delta chi², with the hand itself doing nothing at the socket."""
+            fit_on, kept = acting(refit_rigs, fit_b)
+            hold_on, kept_h = acting(refit_rigs, hold)
+            tried = {tuple(ctl["parameters"][k] for k in names_)}
+            best: tuple[float, dict[str, float], dict[str, Features]] | None = None
+            for f in fitted:
+                v = tuple(f.get(k, ctl["parameters"][k]) for k in names_)
+                if v in tried:
+                    continue
+                tried.add(v)
+                r = fit_effect(None, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
+                               {**base_params, **dict(zip(names_, v))}, noise_abs=noise, sigma=sigma_base)
+                if r.chi2_per_row < (best[0] if best else ctl["chi2_fit"]):
+                    best = (r.chi2_per_row, dict(zip(names_, v)), r.features)
+            if best is None:
+                return ctl
+            csegs[CONTROL], hold_f = holdout_run({**base_params, **best[1]}, hold_on)
+            return {"parameters": best[1], "chi2_fit": best[0],
+                    "features": {**kept, **kept_h, **best[2], **hold_f}}
+
         refit_rigs = {k.split(":", 1)[0] for k in refit}
         if refit:
             # the control first: the same base re-fit, no effect; candidates start from its values
@@ -215,7 +242,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                                   base_params, max_evaluations=budget(fit_on), noise_abs=noise,
                                   refit=refit, sigma=sigma_base)
                 csegs[CONTROL], hold_f = holdout_run({**base_params, **res0.parameters}, hold_on)
-                control = {"parameters": res0.parameters,
+                control = {"parameters": res0.parameters, "chi2_fit": res0.chi2_per_row,
                            "features": {**kept, **kept_h, **res0.features, **hold_f}}
                 refit = {n: (res0.parameters[n], lo, hi) for n, (_, lo, hi) in refit.items()}
             except (SimulationError, ValueError) as e:
@@ -271,6 +298,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 cands[name], params[name], csegs[name], ref = out
                 if ref is not None:
                     refs[name] = ref
+        if control and cands:
+            control = _best_control(control, [params[n] for n in names if n in params], list(refit))
         if cands:
             rk = rank_candidates(measured, base, cands, diagnose=case.diagnose, holdout=hold,
                                  parameters=params, n_boot=n_boot, sigma=sigma_base,
