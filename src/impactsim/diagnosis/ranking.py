@@ -2,7 +2,8 @@
 
 Significance rule (`rank_candidates`, statistics in stats.py). Every row's sigma comes from the
 measurement and the *base* simulation, fixed for all candidates. "Before" is the base model, or,
-when base parameters are re-fitted (BASE_REFIT), the control that re-fits only those. A candidate
+when base parameters are re-fitted (BASE_REFIT), the control that re-fits only those (at the best
+no-effect point of its own fit and of every candidate's re-fitted values, run.py). A candidate
 is credited only where its physics is expected to show: delta chi² = chi²_before - chi²_after
 over the holdout rows of its SIGNATURE_ROWS (the spec's "where it should show", as features),
 finite on both sides, with its sampling distribution by a bootstrap over the measured impacts

@@ -405,8 +405,9 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
                        control["parameters"])) + ") is not determined by it. Every candidate re-fits "
                    "these base parameters together with its own on calibrate + diagnose, and so does "
                    f"a control <i>{CONTROL}</i> (base re-fit only, no effect, same freedom and "
-                   "budget): " + html.escape(", ".join(f"{k} = {v:.4g}" for k, v in
-                                                         control["parameters"].items()))
+                   "budget; where a candidate's re-fitted values fit these bundles better without "
+                   "the effect, the control takes them): "
+                   + html.escape(", ".join(f"{k} = {v:.4g}" for k, v in control["parameters"].items()))
                    + f"; its gap: diagnose {control['gap']['diagnose']:.3g}, holdout "
                    f"{control['gap']['holdout']:.3g} (base: {gaps.get('diagnose', float('nan')):.3g}, "
                    f"{gaps.get('holdout', float('nan')):.3g}). The 'before' gaps, reductions and "
