@@ -50,8 +50,9 @@ PROFILE_RANGE = 4.0  # a vertex stays within calibrated value x [1/r, r]
 # calibration bent peak level and pulse width, the level went to 0.94 of its truth that way)
 PROFILE_REFINE = 2.0 ** np.array([-0.25, 0.0, 0.25])
 # PROFILE_POLISH: at the search's best point (and at the magnitude-0 reference) each profiled
-# value once more on PROFILE_REFINE around it, scored on all fitting bundles. The calibrate
-# bundle alone is as rugged in these parameters as the fit (README): on the first set's
+# value once more, the best of PROFILE_REFINE around it (no vertices: two runs of all fitting
+# bundles per parameter), scored on all fitting bundles. The calibrate bundle alone is as
+# rugged in these parameters as the fit (README): on the first set's
 # clearance case it chose socket.k 17900, a grid point, where the fitting bundles together have
 # their minimum near the truth 15000 (chi²/N 2.10 against 0.89 at clearance 0.0124). Scoring
 # every search point's profile on all of them found clearance 0.0145 and socket.k 15200 (truth
@@ -188,13 +189,15 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
     def profile_one(p: dict[str, float], chosen: dict[str, float], name: str, v0: float, points: np.ndarray,
                     memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]],
-                    bundles: list[str] | None) -> tuple[float, tuple[float, float, dict[str, Features]]]:
+                    bundles: list[str] | None, vertices: int = 2
+                    ) -> tuple[float, tuple[float, float, dict[str, Features]]]:
         """One profiled parameter's best value at p and that run (comment at PROFILE_POINTS):
         the grid v0 * points, then the vertex of the parabola through its best three points,
         once more if the first vertex lay outside them (a sharp chi² between two grid points, or
         beyond the grid's end: the calibration's value can be more than 2x off), the other
         profiled parameters at their `chosen` values, scored on `bundles` (None: all fitting
-        bundles). `memo`: the runs at p on them so far, by the profiled parameters' values."""
+        bundles); at most `vertices` vertices. `memo`: the runs at p on them so far, by the
+        profiled parameters' values."""
         def at(xi: float) -> tuple[float, float, dict[str, Features]]:
             values = {**chosen, name: xi}
             key = tuple(values[n] for n in profiles)
@@ -204,7 +207,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
         x = [float(v) for v in v0 * points]
         runs = [at(xi) for xi in x]
-        for _ in range(2):
+        for _ in range(vertices):
             order = np.argsort([r[0] for r in runs])[:3]
             xs, qs = np.array(x)[order], np.array([runs[i][0] for i in order])
             if np.any(qs >= FAILED) or np.ptp(xs) <= 0:
@@ -253,14 +256,15 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
     def polished(p: dict[str, float], chosen: Mapping[str, float]
                  ) -> tuple[dict[str, float], tuple[float, float, dict[str, Features]]]:
-        """The profiled values at p once more, each on PROFILE_REFINE around its value from the
-        search, scored on all fitting bundles (comment at PROFILE_POLISH); its centre is the
-        search's run, so the fit can only improve."""
+        """The profiled values at p once more, each the best of PROFILE_REFINE around its value
+        from the search, scored on all fitting bundles (comment at PROFILE_POLISH); its centre
+        is the search's run, so the fit can only improve."""
         chosen = dict(chosen)
         memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]] = {}
         best_run: tuple[float, float, dict[str, Features]] = (FAILED, FAILED, {})
         for name in profiles:
-            chosen[name], best_run = profile_one(p, chosen, name, chosen[name], PROFILE_REFINE, memo, None)
+            chosen[name], best_run = profile_one(p, chosen, name, chosen[name], PROFILE_REFINE, memo, None,
+                                                 vertices=0)
             if best_run[0] >= FAILED:
                 break
         return chosen, best_run

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Callable, Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -214,18 +215,19 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             holdout delta chi², with the hand itself doing nothing at the socket."""
             fit_on, kept = acting(refit_rigs, fit_b)
             hold_on, kept_h = acting(refit_rigs, hold)
-            tried = {tuple(ctl["parameters"][k] for k in names_)}
-            best: tuple[float, dict[str, float], dict[str, Features]] | None = None
-            for f in fitted:
-                v = tuple(f.get(k, ctl["parameters"][k]) for k in names_)
-                if v in tried:
-                    continue
-                tried.add(v)
+            own = tuple(ctl["parameters"][k] for k in names_)
+            values = [v for v in dict.fromkeys(tuple(f.get(k, ctl["parameters"][k]) for k in names_)
+                                               for f in fitted) if v != own]
+
+            def at(v: tuple[float, ...]) -> tuple[float, dict[str, float], dict[str, Features]]:
                 r = fit_effect(None, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
                                {**base_params, **dict(zip(names_, v))}, noise_abs=noise, sigma=sigma_base)
-                if r.chi2_per_row < (best[0] if best else ctl["chi2_fit"]):
-                    best = (r.chi2_per_row, dict(zip(names_, v)), r.features)
-            if best is None:
+                return r.chi2_per_row, dict(zip(names_, v)), r.features
+
+            with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:  # ctypes drops the GIL
+                runs = list(pool.map(at, values))
+            best = min(runs, key=lambda r: r[0], default=None)
+            if best is None or not best[0] < ctl["chi2_fit"]:
                 return ctl
             csegs[CONTROL], hold_f = holdout_run({**base_params, **best[1]}, hold_on)
             return {"parameters": best[1], "chi2_fit": best[0],
