@@ -104,3 +104,29 @@ def test_grid_search_steps_past_the_best_point_at_the_end_of_its_line() -> None:
 
     x, v, n = grid_search(f, [0.5, 0.3], 14, pinned=[True, True], grid_dims=1)
     assert n <= 14 and abs(x[1] - 0.55) < 0.02
+
+
+def test_prefetched_grids_leave_the_search_unchanged() -> None:
+    """`prefetch` only gets each grid's points first (a caller runs them in parallel): the
+    points it is given are the ones then evaluated, and the search is the same without it."""
+    def f(x: np.ndarray) -> float:
+        return float((x[0] - 0.3) ** 2 + 2 * (x[1] - 0.7) ** 2 + 5 * (x[2] - 0.4) ** 2)
+
+    def run(prefetch: bool) -> tuple[list[tuple[float, ...]], list[tuple[float, ...]], np.ndarray]:
+        seen, fetched = [], []
+
+        def g(x: np.ndarray) -> float:
+            seen.append(tuple(np.round(x, 6)))
+            return f(x)
+
+        def pre(points: list[np.ndarray]) -> None:
+            fetched.extend(tuple(np.round(p, 6)) for p in points)
+
+        x, _, _ = grid_search(g, [0.5, 0.5, 0.45], 14, pinned=[False, False, True], grid_dims=2,
+                              prefetch=pre if prefetch else None)
+        return seen, fetched, x
+
+    seen, fetched, x = run(True)
+    seen0, _, x0 = run(False)
+    assert seen == seen0 and np.array_equal(x, x0)
+    assert len(fetched) == 8 and fetched == seen[:8]

@@ -15,6 +15,7 @@ fitting bundles (calibrate + diagnose), never looking at the holdout bundles.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -83,7 +84,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
                seed: int = 0, refit: Mapping[str, tuple[float, float, float]] | None = None,
                sigma: Mapping[str, pd.Series] | None = None,
                profile: tuple[str, float] | Sequence[tuple[str, float]] | None = None,
-               profile_bundles: Sequence[str] | None = None) -> FitResult:
+               profile_bundles: Sequence[str] | None = None, workers: int = 1) -> FitResult:
     """Fit `effect`'s own parameters on `fit_bundles` by minimising chi² / N (stats.py) with the
     bounded grid search of search.py (first parameter = the effect's magnitude: a grid over its
     range, then the second, then parabolic refinements); `effect=None` evaluates the base model
@@ -101,7 +102,9 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     other fitting bundles run once with the chosen values; at the best point each is polished
     on all fitting bundles (PROFILE_POLISH). `simulate` is also called as
     simulate(params, bundles) (a profile, or runs of some bundles only where the others' runs
-    are known: a bundle is never simulated twice with the parameters that reach it)."""
+    are known: a bundle is never simulated twice with the parameters that reach it). `workers`
+    > 1: each grid of the search is evaluated that many points at a time (the same fit; for a
+    fit that runs alone, e.g. the control, whose runs are of one bundle)."""
     sig = sigma if sigma is not None else sigmas(measured, {})
     rigs = {metas[b].rig for b in fit_bundles}
     # a bundle's features by the parameters that reach its run: a "rig:name" of another rig
@@ -280,9 +283,13 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
     # the control grids its base parameters; a candidate its own, the base ones held at the
     # control's values unless budget is left
+    def prefetch(points: list[np.ndarray]) -> None:
+        with ThreadPoolExecutor(max_workers=workers) as pool:  # ctypes drops the GIL
+            list(pool.map(objective, points))
+
     _, _, nfev = grid_search(objective, x0, max(1, max_evaluations), pinned=[False] * len(own)
                              + [True] * len(refit), grid_dims=len(own) or len(refit),
-                             power=np.where(is_sq, 2.0, 1.0))
+                             power=np.where(is_sq, 2.0, 1.0), prefetch=prefetch if workers > 1 else None)
     best = min(cache.items(), key=lambda kv: kv[1][0])
     label = effect.name if effect is not None else CONTROL
     if best[1][0] >= FAILED:

@@ -242,7 +242,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 hold_on, kept_h = acting(refit_rigs, hold)
                 res0 = fit_effect(None, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
                                   base_params, max_evaluations=budget(fit_on), noise_abs=noise,
-                                  refit=refit, sigma=sigma_base)
+                                  refit=refit, sigma=sigma_base, workers=workers)
                 csegs[CONTROL], hold_f = holdout_run({**base_params, **res0.parameters}, hold_on)
                 control = {"parameters": res0.parameters, "chi2_fit": res0.chi2_per_row,
                            "features": {**kept, **kept_h, **res0.features, **hold_f}}

@@ -190,12 +190,15 @@ class _Search:
 
 def grid_search(f: Objective, x0: Sequence[float], budget: int,
                 pinned: Sequence[bool] | None = None, grid_dims: int = 2,
-                power: Sequence[float] | None = None) -> tuple[np.ndarray, float, int]:
+                power: Sequence[float] | None = None,
+                prefetch: Callable[[list[np.ndarray]], None] | None = None) -> tuple[np.ndarray, float, int]:
     """Minimise `f` over the unit box with at most `budget` evaluations (module docstring).
     Coordinates from `grid_dims` on (e.g. base parameters held at a control's values) are only
     refined with the budget left. `power`: per coordinate, the parameter's value goes as u**power
-    (2 for a magnitude on a square-root scale; default 1). Returns (best point, its value,
-    evaluations)."""
+    (2 for a magnitude on a square-root scale; default 1). `prefetch(points)`: called with each
+    grid's points before they are evaluated one by one, so that a caller whose `f` caches can
+    run them in parallel; the search is the same with or without it. Returns (best point, its
+    value, evaluations)."""
     x0 = np.clip(np.asarray(x0, dtype=float), 0, 1)
     pinned = list(pinned) if pinned is not None else [False] * x0.size
     s = _Search(f, x0, budget, None if power is None else np.asarray(power, dtype=float))
@@ -204,16 +207,26 @@ def grid_search(f: Objective, x0: Sequence[float], budget: int,
     else:
         n_grid = min(x0.size, grid_dims)
         n_main = 5 if n_grid == 1 else min(5, max(3, budget - 3))
-        for u in _grid(max(2, min(n_main, budget)), x0[0], pinned[0]):
-            x = s.best.copy() if s.seen else x0.copy()
-            x[0] = u
+
+        def along(d: int, values: Sequence[float]) -> list[np.ndarray]:
+            # a grid moves one coordinate of the best point, and the best can only move along it
+            pts = [s.best.copy() if s.seen else x0.copy() for _ in values]
+            for x, u in zip(pts, values):
+                x[d] = u
+            return pts
+
+        grid = along(0, _grid(max(2, min(n_main, budget)), x0[0], pinned[0]))
+        if prefetch:
+            prefetch(grid)
+        for x in grid:
             s.eval(x)
         if n_grid > 1 and s.left() > 0:
             n_sec = min(3, s.left())
             g = _grid(n_sec + 1, x0[1], True)  # the start is already evaluated (at the best first)
-            for u in [v for v in g if v != x0[1]][:n_sec]:
-                x = s.best.copy()
-                x[1] = u
+            grid = along(1, [v for v in g if v != x0[1]][:n_sec])
+            if prefetch:
+                prefetch(grid)
+            for x in grid:
                 s.eval(x)
         plane = (0, 1) if n_grid > 1 else None
         if plane and s.left() > 1:
