@@ -205,7 +205,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 segs[b], feats[b] = simulated_bundle(out, metas[b], noise_abs=noise[b])
             return segs, feats
 
-        def _best_control(ctl: dict, fitted: list[Mapping[str, float]], names_: list[str]) -> dict:
+        def best_control(ctl: dict, fitted: list[Mapping[str, float]], names_: list[str]) -> dict:
             """The control at its own re-fitted base values or at any candidate's, whichever fits
             the fitting bundles best, without an effect. A candidate's search refines the same
             base parameters with a budget of its own; where it finds better values, the control
@@ -220,8 +220,12 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                                                for f in fitted) if v != own]
 
             def at(v: tuple[float, ...]) -> tuple[float, dict[str, float], dict[str, Features]]:
-                r = fit_effect(None, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
-                               {**base_params, **dict(zip(names_, v))}, noise_abs=noise, sigma=sigma_base)
+                try:
+                    r = fit_effect(None, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas,
+                                   fit_on, {**base_params, **dict(zip(names_, v))}, noise_abs=noise,
+                                   sigma=sigma_base)
+                except (SimulationError, ValueError):  # a corner only the candidate's effect runs in
+                    return float("inf"), dict(zip(names_, v)), {}
                 return r.chi2_per_row, dict(zip(names_, v)), r.features
 
             with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:  # ctypes drops the GIL
@@ -301,7 +305,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 if ref is not None:
                     refs[name] = ref
         if control and cands:
-            control = _best_control(control, [params[n] for n in names if n in params], list(refit))
+            control = best_control(control, [params[n] for n in names if n in params], list(refit))
         if cands:
             rk = rank_candidates(measured, base, cands, diagnose=case.diagnose, holdout=hold,
                                  parameters=params, n_boot=n_boot, sigma=sigma_base,
