@@ -169,8 +169,8 @@ def test_a_calibrated_parameter_that_absorbed_the_effect_is_profiled() -> None:
     assert prof.reference["tool.k"] == pytest.approx(0.90625e4, rel=0.03) and prof.reference_features
 
     # as in a diagnosis: k re-calibrated on the calibrate bundle (d1) with the sag on, the other
-    # fitting bundle (d2, a faster tool) run once per search point with the k chosen there, and
-    # at the polish of the best point and of the magnitude-0 reference; no run is ever repeated
+    # fitting bundle (d2, a faster tool) run once per search point with the k chosen there; no
+    # run is ever repeated
     runs: list[tuple[tuple[str, ...], tuple]] = []
 
     def simulate2(params, bundles=None):
@@ -194,7 +194,7 @@ def test_a_calibrated_parameter_that_absorbed_the_effect_is_profiled() -> None:
     assert two.parameters["tool.k"] == pytest.approx(1e4, rel=0.04)
     on_d1 = [b for b, _ in runs].count(("d1",))
     with_d2 = [p for b, p in runs if "d2" in b]
-    assert on_d1 >= 3 * two.evaluations and two.evaluations <= len(with_d2) <= two.evaluations + 8
+    assert on_d1 >= 3 * two.evaluations and len(with_d2) == two.evaluations
     done = [(b, p) for bs, p in runs for b in bs]
     assert len(done) == len(set(done))
 

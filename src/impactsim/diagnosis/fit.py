@@ -50,14 +50,13 @@ PROFILE_RANGE = 4.0  # a vertex stays within calibrated value x [1/r, r]
 # first parameter was profiled with the others at their calibrated values: on a test train whose
 # calibration bent peak level and pulse width, the level went to 0.94 of its truth that way)
 PROFILE_REFINE = 2.0 ** np.array([-0.25, 0.0, 0.25])
-# PROFILE_POLISH: at the search's best point (and at the magnitude-0 reference) each profiled
-# value once more, the best of PROFILE_REFINE around it (no vertices: two runs of all fitting
-# bundles per parameter), scored on all fitting bundles. The calibrate bundle alone is as
-# rugged in these parameters as the fit (README): on the first set's
-# clearance case it chose socket.k 17900, a grid point, where the fitting bundles together have
-# their minimum near the truth 15000 (chi²/N 2.10 against 0.89 at clearance 0.0124). Scoring
-# every search point's profile on all of them found clearance 0.0145 and socket.k 15200 (truth
-# 0.0135, 15000) but doubled the cost of a profiled candidate; the polish costs one pass.
+# Tried and dropped: polishing the profiled values at the best point on all fitting bundles
+# (x2^-1/4, 1, 2^1/4 and parabola vertices, later without the vertices; the calibrate bundle
+# alone is as rugged in them as the fit). With the vertices, on the
+# first set's clearance case it took socket.k from 17900 to 15300 (truth 15000) and the holdout
+# reduction from 0.49 to 0.68; without them, on the first set's sag case, motor.d_m from 0.00114 to
+# 0.00135 (truth 0.0012), better on the fitting bundles, worse on the holdout, and the verdict
+# from battery_sag to none.
 
 
 Signals = tuple[np.ndarray, Mapping[str, np.ndarray]]
@@ -99,8 +98,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     parabola's vertex, one after the other, each from the values chosen before it) at every
     point the search evaluates, on `profile_bundles` (the calibrate bundles: it re-does the base
     calibration of those parameters with the effect on; None: all fitting bundles), then the
-    other fitting bundles run once with the chosen values; at the best point each is polished
-    on all fitting bundles (PROFILE_POLISH). `simulate` is also called as
+    other fitting bundles run once with the chosen values. `simulate` is also called as
     simulate(params, bundles) (a profile, or runs of some bundles only where the others' runs
     are known: a bundle is never simulated twice with the parameters that reach it). `workers`
     > 1: each grid of the search is evaluated that many points at a time (the same fit; for a
@@ -192,15 +190,13 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
     def profile_one(p: dict[str, float], chosen: dict[str, float], name: str, v0: float, points: np.ndarray,
                     memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]],
-                    bundles: list[str] | None, vertices: int = 2
-                    ) -> tuple[float, tuple[float, float, dict[str, Features]]]:
+                    bundles: list[str] | None) -> tuple[float, tuple[float, float, dict[str, Features]]]:
         """One profiled parameter's best value at p and that run (comment at PROFILE_POINTS):
         the grid v0 * points, then the vertex of the parabola through its best three points,
         once more if the first vertex lay outside them (a sharp chi² between two grid points, or
         beyond the grid's end: the calibration's value can be more than 2x off), the other
         profiled parameters at their `chosen` values, scored on `bundles` (None: all fitting
-        bundles); at most `vertices` vertices. `memo`: the runs at p on them so far, by the
-        profiled parameters' values."""
+        bundles). `memo`: the runs at p on them so far, by the profiled parameters' values."""
         def at(xi: float) -> tuple[float, float, dict[str, Features]]:
             values = {**chosen, name: xi}
             key = tuple(values[n] for n in profiles)
@@ -210,7 +206,7 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
 
         x = [float(v) for v in v0 * points]
         runs = [at(xi) for xi in x]
-        for _ in range(vertices):
+        for _ in range(2):
             order = np.argsort([r[0] for r in runs])[:3]
             xs, qs = np.array(x)[order], np.array([runs[i][0] for i in order])
             if np.any(qs >= FAILED) or np.ptp(xs) <= 0:
@@ -257,21 +253,6 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
                     return chosen, best_run
         return chosen, (best_run if on is None else run({**p, **with_rigs(p, chosen)}))
 
-    def polished(p: dict[str, float], chosen: Mapping[str, float]
-                 ) -> tuple[dict[str, float], tuple[float, float, dict[str, Features]]]:
-        """The profiled values at p once more, each the best of PROFILE_REFINE around its value
-        from the search, scored on all fitting bundles (comment at PROFILE_POLISH); its centre
-        is the search's run, so the fit can only improve."""
-        chosen = dict(chosen)
-        memo: dict[tuple[float, ...], tuple[float, float, dict[str, Features]]] = {}
-        best_run: tuple[float, float, dict[str, Features]] = (FAILED, FAILED, {})
-        for name in profiles:
-            chosen[name], best_run = profile_one(p, chosen, name, chosen[name], PROFILE_REFINE, memo, None,
-                                                 vertices=0)
-            if best_run[0] >= FAILED:
-                break
-        return chosen, best_run
-
     def objective(u: np.ndarray) -> float:
         key = tuple(np.round(np.clip(u, 0, 1), 6))
         if key not in cache:
@@ -298,25 +279,15 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
     p = params_of(u)
     out = {n: p[n] for n in names}
     ref, ref_f = None, {}
-    result = best[1]
     if profiles:
-        chosen, polish = polished(p, profiled[best[0]])
-        if polish[0] < result[0]:
-            result = polish
-        else:
-            chosen = profiled[best[0]]
-        out.update(with_rigs(p, chosen))
+        out.update(with_rigs(p, profiled[best[0]]))
         # the grid's first point: magnitude 0 (the effect's lower bound, its base law), the rest
-        # at their starts; a profiled candidate re-calibrates a base parameter there too, polished
-        # alike, so that the polish earns the effect nothing against it
+        # at their starts; a profiled candidate re-calibrates a base parameter there too
         zero = tuple(np.round(np.clip(np.where(np.arange(x0.size) == 0, 0.0, x0), 0, 1), 6))
         if zero in profiled and cache[zero][0] < FAILED:
             pz = params_of(np.array(zero))
-            cz, polish_z = polished(pz, profiled[zero])
-            if polish_z[0] >= cache[zero][0]:
-                cz, polish_z = profiled[zero], cache[zero]
-            ref, ref_f = {**{n: pz[n] for n in names}, **with_rigs(pz, cz)}, polish_z[2]
-    return FitResult(label, out, result[1], int(nfev), result[2], result[0], ref, ref_f)
+            ref, ref_f = {**{n: pz[n] for n in names}, **with_rigs(pz, profiled[zero])}, cache[zero][2]
+    return FitResult(label, out, best[1][1], int(nfev), best[1][2], best[1][0], ref, ref_f)
 
 
 FAILED = 1e12  # objective of a simulation that failed: worse than any real chi² / N
