@@ -52,11 +52,11 @@ PROFILE_RANGE = 4.0  # a vertex stays within calibrated value x [1/r, r]
 PROFILE_REFINE = 2.0 ** np.array([-0.25, 0.0, 0.25])
 # Tried and dropped: polishing the profiled values at the best point on all fitting bundles
 # (x2^-1/4, 1, 2^1/4 and parabola vertices, later without the vertices; the calibrate bundle
-# alone is as rugged in them as the fit). With the vertices, on the
-# first set's clearance case it took socket.k from 17900 to 15300 (truth 15000) and the holdout
-# reduction from 0.49 to 0.68; without them, on the first set's sag case, motor.d_m from 0.00114 to
-# 0.00135 (truth 0.0012), better on the fitting bundles, worse on the holdout, and the verdict
-# from battery_sag to none.
+# alone is as rugged in them as the fit). With the vertices, on the first set's clearance case
+# it took socket.k from 17900 to 15300 (truth 15000) and the holdout reduction from 0.49 to
+# 0.68; without them, on the first set's sag case, motor.d_m from 0.00114 to 0.00135 (truth
+# 0.0012), better on the fitting bundles, worse on the holdout, and the verdict from
+# battery_sag to none.
 
 
 Signals = tuple[np.ndarray, Mapping[str, np.ndarray]]
@@ -262,12 +262,12 @@ def fit_effect(effect: Effect | None, simulate: Simulate, measured: Mapping[str,
                 profiled[key], cache[key] = profile_run(params_of(np.array(key)))
         return cache[key][0]
 
-    # the control grids its base parameters; a candidate its own, the base ones held at the
-    # control's values unless budget is left
     def prefetch(points: list[np.ndarray]) -> None:
         with ThreadPoolExecutor(max_workers=workers) as pool:  # ctypes drops the GIL
             list(pool.map(objective, points))
 
+    # the control grids its base parameters; a candidate its own, the base ones held at the
+    # control's values and refined in turn with them
     _, _, nfev = grid_search(objective, x0, max(1, max_evaluations), pinned=[False] * len(own)
                              + [True] * len(refit), grid_dims=len(own) or len(refit),
                              power=np.where(is_sq, 2.0, 1.0), prefetch=prefetch if workers > 1 else None)

@@ -258,21 +258,27 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             bar0.update(1)
             bar0.close()
 
+        def plan(name: str) -> tuple[list[str], dict[str, Features], list[tuple[str, float]], int]:
+            """A candidate's fitting bundles (those on rigs it or the re-fit acts on), the base
+            features of the others, its profiled parameters and its budget."""
+            eff = EFFECTS[name]
+            fit_on, kept = acting(set(eff.rigs) | refit_rigs, fit_b)
+            # only a calibrated value can have absorbed the effect (fit.py, above PROFILE_POINTS);
+            # it is re-calibrated on the calibrate bundles with the effect on
+            prof = [(n, float(base_params[n])) for n in eff.profile if n in base_params]
+            # a profiled evaluation is itself a fit of the profiled parameters (7-17 runs of
+            # the calibrate bundles): the re-fitted ones are not counted there
+            n_refit = 0 if prof else len(refit)
+            return fit_on, kept, prof, budget(fit_on, len(eff.parameters), n_refit)
+
         def try_one(name: str) -> tuple[str, object]:
             eff = EFFECTS[name]
             try:
-                fit_on, kept = acting(set(eff.rigs) | refit_rigs, fit_b)
+                fit_on, kept, prof, n_eval = plan(name)
                 hold_on, kept_h = acting(set(eff.rigs) | refit_rigs, hold)
-                # only a calibrated value can have absorbed the effect (fit.py, above PROFILE_POINTS);
-                # it is re-calibrated on the calibrate bundles with the effect on
-                prof = [(n, float(base_params[n])) for n in eff.profile if n in base_params]
-                # a profiled evaluation is itself a fit of the profiled parameters (7-17 runs of
-                # the calibrate bundles): the re-fitted ones are not counted there
-                n_refit = 0 if prof else len(refit)
                 res = fit_effect(eff, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
-                                 base_params, max_evaluations=budget(fit_on, len(eff.parameters), n_refit),
-                                 noise_abs=noise, refit=refit, sigma=sigma_base, profile=prof,
-                                 profile_bundles=case.calibrate)
+                                 base_params, max_evaluations=n_eval, noise_abs=noise, refit=refit,
+                                 sigma=sigma_base, profile=prof, profile_bundles=case.calibrate)
                 segs, hold_f = holdout_run({**base_params, eff.flag: 1.0, **res.parameters}, hold_on)
                 feats = {**kept, **kept_h, **res.features, **hold_f}
                 ref = None
@@ -287,11 +293,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             """Bundle simulations a candidate's fit is expected to take: its budget times the
             bundles it runs, and a profiled evaluation's profile (about 7 runs of the calibrate
             bundles per profiled parameter)."""
-            eff = EFFECTS[name]
-            fit_on, _ = acting(set(eff.rigs) | refit_rigs, fit_b)
-            prof = [n for n in eff.profile if n in base_params]
-            runs = len(fit_on) + 7 * len(prof) * len(case.calibrate)
-            return budget(fit_on, len(eff.parameters), 0 if prof else len(refit)) * runs
+            fit_on, _, prof, n_eval = plan(name)
+            return n_eval * (len(fit_on) + 7 * len(prof) * len(case.calibrate))
 
         refs: dict[str, dict[str, Features]] = {}
         # the costliest fits first, so that no worker idles at the end while one long fit runs

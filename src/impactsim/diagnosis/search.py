@@ -167,7 +167,7 @@ class _Search:
         if end and not (np.isfinite(x_new) and a <= x_new <= c):
             # the best at the end of its line, inside the box: the minimum lies beyond it. Step
             # outwards (the last spacing x golden ratio, or to the vertex if nearer); halving back
-            # inwards only crept (the anvil's re-fitted head inertia stayed at 0.79 of its truth)
+            # inwards only creeps towards where the line started (test_search.py)
             step = GOLDEN * (u[j] - (u[1] if j == 0 else u[-2]))
             if np.isfinite(x_new) and 0 < (x_new - u[j]) / step < 1:
                 step = x_new - u[j]
@@ -208,35 +208,30 @@ def grid_search(f: Objective, x0: Sequence[float], budget: int,
         n_grid = min(x0.size, grid_dims)
         n_main = 5 if n_grid == 1 else min(5, max(3, budget - 3))
 
-        def along(d: int, values: Sequence[float]) -> list[np.ndarray]:
-            # a grid moves one coordinate of the best point, and the best can only move along it
-            pts = [s.best.copy() if s.seen else x0.copy() for _ in values]
-            for x, u in zip(pts, values):
+        def along(d: int, values: Sequence[float]) -> None:
+            """A grid over coordinate d from the best point (the best can only move along it, so
+            all its points are known before the first is evaluated: `prefetch` gets them)."""
+            grid = [s.best.copy() for _ in values]
+            for x, u in zip(grid, values):
                 x[d] = u
-            return pts
-
-        grid = along(0, _grid(max(2, min(n_main, budget)), x0[0], pinned[0]))
-        if prefetch:
-            prefetch(grid)
-        for x in grid:
-            s.eval(x)
-        if n_grid > 1 and s.left() > 0:
-            n_sec = min(3, s.left())
-            g = _grid(n_sec + 1, x0[1], True)  # the start is already evaluated (at the best first)
-            grid = along(1, [v for v in g if v != x0[1]][:n_sec])
             if prefetch:
                 prefetch(grid)
             for x in grid:
                 s.eval(x)
+
+        along(0, _grid(max(2, min(n_main, budget)), x0[0], pinned[0]))
+        if n_grid > 1 and s.left() > 0:
+            n_sec = min(3, s.left())
+            g = _grid(n_sec + 1, x0[1], True)  # the start is already evaluated (at the best first)
+            along(1, [v for v in g if v != x0[1]][:n_sec])
         plane = (0, 1) if n_grid > 1 else None
         if plane and s.left() > 1:
             s.off_axis(plane)
         # then all coordinates in turn (module docstring, 4.); the not-gridded ones start at an
         # optimum of their own (the control's) and are probed close by
-        dims = list(range(x0.size))
         stalled, k = 0, 0
-        while s.left() > 0 and stalled < len(dims):
-            d = dims[k % len(dims)]
+        while s.left() > 0 and stalled < x0.size:
+            d = k % x0.size
             if plane and d == 0 and s.surrogate(plane):
                 stalled = 0
                 continue
