@@ -220,9 +220,9 @@ padding:3px 7px}th{background:#eee}td.n{text-align:right;font-family:monospace}i
 
 
 def write_html(path: Path, doc: Mapping[str, Any], *, sections: Sequence[tuple[str, str]],
-               figures: Sequence[tuple[str, Path, str]]) -> Path:
+               figures: Sequence[tuple[str, Path, str]], appendix: Sequence[tuple[str, str]] = ()) -> Path:
     """Self-contained HTML: `sections` = (title, HTML body) in order, then `figures` =
-    (title, PNG path, caption), every image inlined as base64."""
+    (title, PNG path, caption), every image inlined as base64, then `appendix` like `sections`."""
     v = doc["verdict"]
     what = ("no candidate effect explains a significant part of the gap" if v == "none" else
             f"the unmodelled effect that best explains the gap is <b>{html.escape(v)}</b> "
@@ -238,6 +238,8 @@ def write_html(path: Path, doc: Mapping[str, Any], *, sections: Sequence[tuple[s
         parts.append(f"<h2>{html.escape(title)}</h2>{body}")
     for title, png, caption in figures:
         parts.append(f"<h2>{html.escape(title)}</h2>{_img(png)}<p>{html.escape(caption)}</p>")
+    for title, body in appendix:
+        parts.append(f"<h2>{html.escape(title)}</h2>{body}")
     parts.append("</body></html>")
     write_bytes(Path(path), "\n".join(parts).encode())
     return Path(path)

@@ -29,6 +29,7 @@ from .replicates import replicated
 from .segmentation import Segmentation
 from .simulation import BundleRun, FmuSimulator, SimulationError, fmu_defaults
 from .stats import sigmas
+from .summary import summary_html
 
 SimulatorFactory = Callable[[Case], Callable]
 # (case, simulate) -> fitted base parameters (a mapping, or an object with .parameters,
@@ -377,12 +378,15 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
             + "<p>calibrate: base parameters may be fitted here; diagnose: where the gap is located and "
               "candidate parameters are fitted; holdout: never fitted, the gap reduction is judged "
               "here.</p>"))
-    sections.append(("How to read this", f"<p>{html.escape(report.GAP_DEFINITION)}</p><p>States: "
-                     "3c main impact, 3b weak re-impact shortly after a main impact, 3a other weak (edge) "
-                     "impact, 4 abatement in the 2 ms after the pulse (ringing, recoil), 5 the quiet rest of "
-                     "the cycle (re-acceleration, jump-over, spring relaxation are not separable in the "
-                     "measured torque), cycle = whole-cycle features, tightening = preload-curve "
-                     f"features.</p><p>Significance: {html.escape(doc['significance_rule'])}.</p>"))
+    # the summary first, in words; the method last, for whoever checks the numbers
+    roles = {n: case.role(n) for n in case.bundles} if case is not None else {}
+    sections.insert(0, ("Summary", summary_html(doc, loc, roles)))
+    method = [("How to read this", f"<p>{html.escape(report.GAP_DEFINITION)}</p><p>States: "
+               "3c main impact, 3b weak re-impact shortly after a main impact, 3a other weak (edge) "
+               "impact, 4 abatement in the 2 ms after the pulse (ringing, recoil), 5 the quiet rest of "
+               "the cycle (re-acceleration, jump-over, spring relaxation are not separable in the "
+               "measured torque), cycle = whole-cycle features, tightening = preload-curve "
+               f"features.</p><p>Significance: {html.escape(doc['significance_rule'])}.</p>")]
     if calibration:
         sections.append(("Base calibration", _calibration_html(doc["baseline"]["calibrated_on"],
                                                                base_params or {}, calibration)))
@@ -464,7 +468,8 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
                      "Measured torque with the segmentation (shaded) and the simulations."))
     if len(loc):
         write_text(out_dir / "localisation.csv", loc.to_csv(index=False))
-    hpath = report.write_html(out_dir / "report.html", doc, sections=sections, figures=figs)
+    hpath = report.write_html(out_dir / "report.html", doc, sections=sections, figures=figs,
+                              appendix=method)
     return Outcome(doc, jpath, hpath, missing)
 
 

@@ -1,0 +1,157 @@
+"""The report's opening summary: where the gap lies, which effect explains it and how far it
+shrinks, in sentences an engineer reads without knowing the method. Every number comes from
+the diagnosis document or the localisation table; nothing is recomputed here, so the summary
+cannot disagree with diagnosis.json."""
+
+from __future__ import annotations
+
+import html
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import pandas as pd
+
+from .effects import EFFECTS, SIGNATURES
+from .features import DESCRIPTIONS
+from .ranking import MIN_DELTA_CHI2
+
+STATE_NAMES = {"3c": "main impact (3c)", "3b": "weak re-impact (3b)", "3a": "weak edge impact (3a)",
+               "4": "abatement after the pulse (4)", "5": "quiet rest of the cycle (5)",
+               "cycle": "whole cycle", "tightening": "preload curve"}
+# a time reads best in the unit that keeps its mantissa between 1 and 1000
+_TIME_UNITS = ((1.0, "s"), (1e-3, "ms"), (1e-6, "µs"))
+SHARE_SHOWN = 0.10  # states holding less of the gap than this are not named
+
+
+def quantity(value: float, unit: str) -> str:
+    """`value` with its unit, times scaled to s / ms / µs."""
+    if not math.isfinite(value):
+        return "–"
+    if unit == "s" and value != 0:
+        scale, name = next(((f, n) for f, n in _TIME_UNITS if abs(value) >= f), _TIME_UNITS[-1])
+        return f"{value / scale:.3g} {name}"
+    return f"{value:.3g}" + ("" if unit in ("", "-") else f" {unit}")
+
+
+def state_shares(loc: pd.DataFrame) -> pd.Series:
+    """Each C&C² state's share of the base model's chi² (sum of z_se² over all bundles'
+    rows), largest first: where the gap lies, state by state."""
+    rows = loc[loc.z_se.notna()] if "z_se" in loc.columns else loc.iloc[:0]
+    if not len(rows):
+        return pd.Series(dtype=float)
+    chi2 = (rows.z_se ** 2).groupby(rows.state).sum()
+    return (chi2 / chi2.sum()).sort_values(ascending=False)
+
+
+def where_html(loc: pd.DataFrame, roles: Mapping[str, str], top: int = 3) -> str:
+    """The largest discrepancies in words, and the states that hold most of the gap."""
+    rows = loc[loc.z.notna()].head(top)
+    if not len(rows):
+        return "<p>No feature could be compared between simulation and measurement.</p>"
+    items = []
+    for r in rows.itertuples():
+        unit, text = DESCRIPTIONS.get((r.state, r.feature), ("", ""))
+        side = "above" if r.z > 0 else "below"
+        items.append(
+            f"<li><b>{html.escape(r.bundle)}</b> ({html.escape(roles.get(r.bundle, ''))}), "
+            f"{html.escape(STATE_NAMES.get(r.state, r.state))}, <b>{html.escape(r.feature)}</b>"
+            + (f" ({html.escape(text)})" if text else "")
+            + f": simulated {quantity(r.simulated, unit)}, measured {quantity(r.measured, unit)}; "
+              f"the simulation lies {abs(r.z):.1f} measured scatters {side} the measurement.</li>")
+    shares = state_shares(loc)
+    named = [f"{html.escape(STATE_NAMES.get(s, s))} {v:.0%}" for s, v in shares.items() if v >= SHARE_SHOWN]
+    share = (f"<p>Share of the base model's gap (χ²) by C&C² state: {', '.join(named)}.</p>"
+             if named else "")
+    return f"<p>The base model is furthest from the measurement at:</p><ol>{''.join(items)}</ol>{share}"
+
+
+def why_not(r: Mapping[str, Any]) -> list[str]:
+    """The parts of the significance rule (ranking.RULE) a candidate fails, in words."""
+    out = []
+
+    def num(key: str) -> float:
+        v = r.get(key)
+        return float("nan") if v is None else float(v)
+
+    lower, thr = num("delta_chi2_lower"), num("delta_chi2_threshold")
+    if not lower >= thr:
+        out.append(f"its credited improvement is not sure enough (5 % bootstrap quantile of Δχ² "
+                   f"{lower:.3g}, needed ≥ {thr:.3g})")
+    before, crit = num("chi2_signature_before"), num("chi2_critical")
+    if not before > crit:
+        out.append(f"where it should show, the measurement is within noise of the model (χ² {before:.3g} "
+                   f"on {num('n_rows_signature'):.0f} rows, noise level {crit:.3g})")
+    if not num("delta_chi2") > 0:
+        out.append(f"it makes the held-out bundles as a whole worse (Δχ² {num('delta_chi2'):.3g})")
+    if r.get("delta_chi2_signature_vs_recalibrated") is not None:
+        d, lo = num("delta_chi2_signature_vs_recalibrated"), num("delta_chi2_lower_vs_recalibrated")
+        if not (d >= MIN_DELTA_CHI2 and lo > 0):
+            out.append(f"it adds too little to its own re-calibrated base without the effect "
+                       f"(Δχ² {d:.3g}, 5 % quantile {lo:.3g})")
+    return out
+
+
+def _params(p: Mapping[str, float | None]) -> str:
+    return ", ".join(f"{k} = {v:.4g}" for k, v in p.items() if v is not None) or "no parameters"
+
+
+def _gap(g: float | None) -> str:
+    if g is None:
+        return "–"
+    return "0 (as close as the measured scatter can tell)" if g == 0 else f"{g:.3g}"
+
+
+def _before(doc: Mapping[str, Any]) -> str:
+    if "control" not in doc:
+        return ""
+    return (" Before means the base model with the same re-fitted rig parameters ("
+            + html.escape(", ".join(doc["control"]["parameters"])) + ") but without the effect.")
+
+
+def which_html(doc: Mapping[str, Any]) -> str:
+    """The verdict's evidence: what the effect was fitted to, how far the held-out gap shrinks,
+    how sure that is; with no verdict, the closest candidate and why it falls short."""
+    ranking = doc.get("ranking") or []
+    if not ranking:
+        return "<p>No candidate effect was evaluated.</p>"
+    hold = "held-out bundles (never fitted)"
+    best = ranking[0]
+    v = doc["verdict"]
+    if v != "none":
+        e = EFFECTS[v]
+        red = best.get("reduction")
+        parts = [f"<p>With <b>{html.escape(v)}</b> (key element {html.escape(e.key_element)}; expected "
+                 f"to show as {html.escape(SIGNATURES.get(v, '?'))}) added and fitted "
+                 f"({html.escape(_params(best['parameters']))}), "
+                 f"the gap on the {hold} shrinks from {best['gap_holdout_before']:.3g} to "
+                 f"{_gap(best['gap_holdout_after'])}" + (f", by {red:.0%}" if red is not None else "")
+                 + f" (on the diagnose bundles, where it was fitted: {best['gap_diagnose_before']:.3g} to "
+                 f"{_gap(best['gap_diagnose_after'])}).{_before(doc)}</p>"]
+        if best.get("delta_chi2_lower") is not None:
+            parts.append(f"<p>Where this effect should show, it removes Δχ² = "
+                         f"{best['delta_chi2_signature']:.3g} of the gap; in 95 % of bootstrap resamples of "
+                         f"the measured impacts at least {best['delta_chi2_lower']:.3g} (needed: "
+                         f"{best['delta_chi2_threshold']:.3g}).</p>")
+        close = [r["effect"] for r in ranking[1:] if r.get("within_margin")]
+        parts.append("<p>" + (f"Not to be told apart from it by these data: {html.escape(', '.join(close))}."
+                              if close else "No other candidate comes within the significance margin.")
+                     + "</p>")
+        return "".join(parts)
+    parts = [f"<p>No candidate effect explains a significant part of the gap on the {hold}. "
+             f"Closest: <b>{html.escape(best['effect'])}</b> (gap {best['gap_holdout_before']:.3g} → "
+             f"{_gap(best['gap_holdout_after'])})"]
+    reasons = why_not(best)
+    parts.append(": " + "; ".join(reasons) + ".</p>" if reasons else ".</p>")
+    parts.append("<p>The remaining gap is either none of the listed effects or within what the base "
+                 "model's parameters can absorb.</p>")
+    return "".join(parts)
+
+
+def summary_html(doc: Mapping[str, Any], loc: pd.DataFrame, roles: Mapping[str, str]) -> str:
+    """Where, which and how far in a few sentences, for the top of report.html."""
+    out = ["<h3>Where the gap lies</h3>", where_html(loc, roles) if len(loc) else
+           "<p>No localisation (see what is missing above).</p>"]
+    if doc.get("ranking"):
+        out += ["<h3>Which effect, and how far the gap shrinks</h3>", which_html(doc)]
+    return "".join(out)
