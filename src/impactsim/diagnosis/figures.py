@@ -55,9 +55,10 @@ def _anchor(seg: Segmentation) -> float:
     return float(row.lobe_start) - 0.5e-3
 
 
-def z_by_state_figure(path: Path, tables: Mapping[str, pd.DataFrame], bundles: Sequence[str]) -> Path:
+def z_by_state_figure(path: Path, tables: Mapping[str, pd.DataFrame], bundles: Sequence[str],
+                      roles: Mapping[str, str] | None = None) -> Path:
     """Measured (z = 0, ±1 = measurement scatter) vs base vs base + effect: z per state and feature,
-    one panel per bundle."""
+    one panel per bundle, titled with its role (calibrate / diagnose / holdout) where given."""
     fig, axes = plt.subplots(1, len(bundles), figsize=(4.2 * len(bundles), 7), squeeze=False,
                              layout="constrained")
     for ax, b in zip(axes[0], bundles):
@@ -74,22 +75,28 @@ def z_by_state_figure(path: Path, tables: Mapping[str, pd.DataFrame], bundles: S
         ax.set_yticks(y, labels, fontsize=7)
         ax.set_xlim(-8.5, 8.5)
         ax.axvline(0, color="k", lw=0.5)
-        ax.set_title(b)
+        ax.set_title(f"{b} ({roles[b]})" if roles and b in roles else b)
         ax.set_xlabel("z (clipped at ±8)")
     axes[0, 0].legend(fontsize=7, loc="lower left")
     return save_figure(fig, path, dpi=80)
 
 
-def gap_figure(path: Path, ranking: pd.DataFrame) -> Path:
-    """Holdout and diagnose gap before and after each candidate."""
+def gap_figure(path: Path, ranking: pd.DataFrame, before: str = "base") -> Path:
+    """Holdout and diagnose gap before and after each candidate; `before` names what the
+    "before" gaps are (the base, or the base re-fit control); significant candidates bold."""
     fig, ax = plt.subplots(figsize=(9, 0.45 * len(ranking) + 1.5), layout="constrained")
     y = np.arange(len(ranking))
     ax.barh(y - 0.2, ranking.gap_holdout_after, 0.4, label="holdout, with effect", color="tab:green")
     ax.barh(y + 0.2, ranking.gap_diagnose_after, 0.4, label="diagnose, with effect", color="tab:olive")
-    ax.axvline(float(ranking.gap_holdout_before.iloc[0]), color="tab:green", ls="--", label="holdout, base")
-    ax.axvline(float(ranking.gap_diagnose_before.iloc[0]), color="tab:olive", ls=":", label="diagnose, base")
-    ax.set_yticks(y, ranking.effect)
+    ax.axvline(float(ranking.gap_holdout_before.iloc[0]), color="tab:green", ls="--",
+               label=f"holdout, {before}")
+    ax.axvline(float(ranking.gap_diagnose_before.iloc[0]), color="tab:olive", ls=":",
+               label=f"diagnose, {before}")
+    sig = ranking.significant.to_numpy(bool) if "significant" in ranking else np.zeros(len(ranking), bool)
+    ax.set_yticks(y, [f"{e} (significant)" if s else e for e, s in zip(ranking.effect, sig)])
+    for label, s in zip(ax.get_yticklabels(), sig):
+        label.set_fontweight("bold" if s else "normal")
     ax.invert_yaxis()
     ax.set_xlabel("gap (excess chi² per row, sqrt; 0 = within sampling noise)")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1))  # beside the bars, never on them
     return save_figure(fig, path, dpi=80)

@@ -117,9 +117,11 @@ def scatter_gap(table: pd.DataFrame, bundles: Iterable[str] | None = None) -> fl
     return float(np.sqrt(np.mean(z * z))) if z.size else float("nan")
 
 
-def heatmap(table: pd.DataFrame, path: Path, *, title: str = "", bundles: list[str] | None = None) -> Path:
-    """One panel per bundle: rows = C&C² states (and cycle / tightening), columns = features,
-    colour = z (diverging, clipped at ±5), the number = z. Saved as PNG (atomically)."""
+def heatmap(table: pd.DataFrame, path: Path, *, title: str = "", bundles: list[str] | None = None,
+            roles: Mapping[str, str] | None = None) -> Path:
+    """One panel per bundle (labelled with its role where given): rows = C&C² states (and cycle /
+    tightening), columns = features, colour = z (diverging, clipped at ±5), the number = z. Saved
+    as PNG (atomically)."""
     bundles = [b for b in (bundles or list(dict.fromkeys(table.bundle))) if b in set(table.bundle)]
     order = list(dict.fromkeys(f for _, f in DESCRIPTIONS))  # pulse -> abatement -> cycle -> tightening
     feats = sorted(set(table.feature), key=lambda f: (order.index(f) if f in order else len(order), f))
@@ -138,7 +140,7 @@ def heatmap(table: pd.DataFrame, path: Path, *, title: str = "", bundles: list[s
         ax.set_yticks(range(len(states)), states)
         ax.set_xticks(range(len(feats)), feats if ax is axes[-1, 0] else [""] * len(feats), rotation=60,
                       ha="right", fontsize=8)
-        ax.set_ylabel(b)
+        ax.set_ylabel(f"{b}\n({roles[b]})" if roles and b in roles else b)
     fig.colorbar(im, ax=axes[:, 0].tolist(), label="z = (sim - meas) / measured scatter", shrink=0.8)
     if title:
         fig.suptitle(title)

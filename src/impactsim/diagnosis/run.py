@@ -398,7 +398,8 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
         show["description"] = [DESCRIPTIONS.get((s, f), ("", ""))[1]
                                for s, f in zip(show.state, show.feature)]
         sections.append(("Where: largest discrepancies", report._table(show)))
-        figs.append(("Localisation heat map", heatmap(loc, out_dir / "heatmap.png", bundles=list(measured)),
+        figs.append(("Localisation heat map",
+                     heatmap(loc, out_dir / "heatmap.png", bundles=list(measured), roles=roles),
                      "z per C&C² state (rows) and feature (columns), one panel per bundle; red: simulation "
                      "above the measurement, blue: below."))
     if ranking is not None and len(ranking):
@@ -437,8 +438,11 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
                              [(r.effect, r.parameters, _profiled(r.effect, r.parameters))
                               for r in ranking.itertuples()],
                              columns=["effect", "fitted parameters", "re-calibrated with the effect on"]))))
-        figs.append(("How far: gap before and after", figures.gap_figure(out_dir / "gaps.png", ranking),
-                     "Excess gap G per bundle set (How to read this); dashed/dotted lines: the base model."))
+        before = f"control {CONTROL}" if control else "base"
+        figs.append(("How far: gap before and after",
+                     figures.gap_figure(out_dir / "gaps.png", ranking, before=before),
+                     f"Excess gap G per bundle set (How to read this); dashed/dotted lines: the {before} "
+                     "(the 'before' of every candidate); bold: significant by the rule."))
         best = str(ranking.effect.iloc[0])
         if cand_tables and best in cand_tables:
             per = loc[["bundle", "state", "feature", "z", "z_se"]].merge(
@@ -460,7 +464,7 @@ def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, 
         tabs = {"base": loc, **({f"base + {verdict}": cand_tables[verdict]}
                                 if cand_tables and verdict in cand_tables else {})}
         figs.append(("Measured vs base vs base + effect, per state",
-                     figures.z_by_state_figure(out_dir / "z_states.png", tabs, list(measured)),
+                     figures.z_by_state_figure(out_dir / "z_states.png", tabs, list(measured), roles),
                      "Grey band: within measured scatter."))
     if msegs:
         figs.append(("Signals", figures.signals_figure(out_dir / "signals.png", msegs,
