@@ -5,31 +5,28 @@ missing columns, failing simulation, no fitting) is listed in the report instead
 
 from __future__ import annotations
 
-import html
 from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from ..atomic import write_text
 from ..measurement import MeasurementError, read_case
 from ..measurement.case import Case
-from . import figures, report
-from .effects import CONTROL, EFFECTS, SIGNATURE_ROWS, SIGNATURES, refit_space, signature_mask
-from .features import DESCRIPTIONS, Features
+from . import report
+from .effects import CONTROL, EFFECTS, refit_space
+from .features import Features
 from .fit import fit_effect
-from .localisation import gap, heatmap, localise
+from .localisation import gap, localise
 from .pipeline import SIGNALS, bundle_features, simulated_bundle
-from .ranking import MIN_DELTA_CHI2, MIN_FRACTION, RULE, rank_candidates
+from .ranking import rank_candidates
 from .replicates import replicated
+from .results import Outcome, finish
 from .segmentation import Segmentation
 from .simulation import BundleRun, FmuSimulator, SimulationError, fmu_defaults
 from .stats import sigmas
-from .summary import summary_html
 
 SimulatorFactory = Callable[[Case], Callable]
 # (case, simulate) -> fitted base parameters (a mapping, or an object with .parameters,
@@ -70,14 +67,6 @@ def default_simulator(case: Case, *, jaw_scatter: float = 0.0, replicates: int =
     return FmuSimulator(runs)
 
 
-@dataclass
-class Outcome:
-    doc: dict
-    json_path: Path
-    html_path: Path
-    missing: list[str] = field(default_factory=list)
-
-
 def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFactory | None = default_simulator,
              calibrator: Calibrator | None = None,
              reference: Path | None = None, fit: bool = True, max_evaluations: int = 6,
@@ -95,7 +84,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     try:
         case = read_case(case_dir, errors="collect")
     except MeasurementError as e:
-        return _finish(out_dir, case_dir.resolve().name, None, {}, {}, pd.DataFrame(columns=["bundle", "z"]),
+        return finish(out_dir, case_dir.resolve().name, None, {}, {}, pd.DataFrame(columns=["bundle", "z"]),
                        None, "none", [f"case not readable: {e}"], {})
     for name, err in case.errors.items():
         missing.append(f"bundle {name} not usable: {err}")
@@ -321,7 +310,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 control["gap"] = {r: gap(cand_tables[CONTROL], case.names(r)) for r in report.SETS}
     elif simulate is not None:
         missing.append("candidate effects not fitted (--no-fit)")
-    return _finish(out_dir, case.name, case, measured, msegs, loc, ranking, verdict, missing,
+    return finish(out_dir, case.name, case, measured, msegs, loc, ranking, verdict, missing,
                    {base_label: bsegs, **({verdict: csegs[verdict]} if verdict in csegs else {})},
                    gaps=gaps, cand_tables=cand_tables, base_params=base_params,
                    calibrated_on=calibrated_on, calibration=calibration, control=control)
@@ -349,147 +338,3 @@ def _parallel(fn: Callable, items: list[str], workers: int, progress: bool) -> l
         out = dask.compute(*tasks, scheduler="threads", num_workers=max(1, workers))
     bar.close()
     return list(out)
-
-
-def _finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, Features],
-            msegs: Mapping[str, Segmentation], loc: pd.DataFrame, ranking: pd.DataFrame | None,
-            verdict: str, missing: list[str], simsegs: Mapping[str, Mapping[str, Segmentation]],
-            *, gaps: Mapping[str, float] | None = None,
-            cand_tables: Mapping[str, pd.DataFrame] | None = None,
-            base_params: Mapping[str, float] | None = None, calibrated_on: list[str] | None = None,
-            calibration: Mapping | None = None, control: Mapping | None = None) -> Outcome:
-    control = control if control and "gap" in control else None
-    doc = report.build_document(name, calibrated_on=calibrated_on or [], calibration=calibration,
-                                control=control,
-                                parameters=dict(base_params or {}),
-                                gaps=gaps or {}, localization=loc, ranking=ranking, verdict=verdict,
-                                rule=RULE.format(alpha=0.05, min_delta_chi2=MIN_DELTA_CHI2,
-                                                min_fraction=MIN_FRACTION) + (
-                                    f"; gaps before and reductions are relative to the control "
-                                    f"{CONTROL} (the same base re-fit without an effect)" if control else ""),
-                                missing=missing)
-    jpath = report.write_json(doc, out_dir / "diagnosis.json")
-    figs, sections = [], []
-    if case is not None:
-        rows = [(n, case.role(n), b.meta.rig, b.meta.speed, f"{b.meta.sample_rate_hz:g}",
-                 len(msegs[n].main) if n in msegs else "–") for n, b in case.bundles.items()]
-        sections.append(("The case", report._table(pd.DataFrame(
-            rows, columns=["bundle", "role", "rig", "speed", "sample rate [Hz]", "main impacts"]))
-            + "<p>calibrate: base parameters may be fitted here; diagnose: where the gap is located and "
-              "candidate parameters are fitted; holdout: never fitted, the gap reduction is judged "
-              "here.</p>"))
-    # the summary first, in words; the method last, for whoever checks the numbers
-    roles = {n: case.role(n) for n in case.bundles} if case is not None else {}
-    sections.insert(0, ("Summary", summary_html(doc, loc, roles)))
-    method = [("How to read this", f"<p>{html.escape(report.GAP_DEFINITION)}</p><p>States: "
-               "3c main impact, 3b weak re-impact shortly after a main impact, 3a other weak (edge) "
-               "impact, 4 abatement in the 2 ms after the pulse (ringing, recoil), 5 the quiet rest of "
-               "the cycle (re-acceleration, jump-over, spring relaxation are not separable in the "
-               "measured torque), cycle = whole-cycle features, tightening = preload-curve "
-               f"features.</p><p>Significance: {html.escape(doc['significance_rule'])}.</p>")]
-    if calibration:
-        sections.append(("Base calibration", _calibration_html(doc["baseline"]["calibrated_on"],
-                                                               base_params or {}, calibration)))
-    if gaps:
-        sections.append(("Gap of the base model", report._table(pd.DataFrame(
-            [(k, v) for k, v in gaps.items()], columns=["bundle set", "gap"]))))
-    if len(loc):
-        show = loc.head(30).copy()
-        show["description"] = [DESCRIPTIONS.get((s, f), ("", ""))[1]
-                               for s, f in zip(show.state, show.feature)]
-        sections.append(("Where: largest discrepancies", report._table(show)))
-        figs.append(("Localisation heat map",
-                     heatmap(loc, out_dir / "heatmap.png", bundles=list(measured), roles=roles),
-                     "z per C&C² state (rows) and feature (columns), one panel per bundle; red: simulation "
-                     "above the measurement, blue: below."))
-    if ranking is not None and len(ranking):
-        cols = ["effect", "key_element", "gap_diagnose_before", "gap_diagnose_after", "gap_holdout_before",
-                "gap_holdout_after", "reduction", "chi2_holdout_before", "chi2_holdout_after",
-                "delta_chi2", "delta_chi2_signature", "delta_chi2_lower", "delta_chi2_threshold",
-                "chi2_critical", "delta_chi2_lower_vs_recalibrated", "significant", "within_margin"]
-        cols = [c for c in cols if c in ranking.columns]
-        sig = pd.DataFrame([(n, EFFECTS[n].key_element, SIGNATURES[n],
-                             ", ".join(f"{s}/{f}" for s, f in sorted(SIGNATURE_ROWS[n])))
-                            for n in ranking.effect],
-                           columns=["effect", "key element", "where it should show", "credited features"])
-        ctl = ""
-        if control:
-            ctl = ("<p><b>Judged against a control.</b> The base calibration sees only the calibrate "
-                   "bundles, so the structure of the other rigs (" + html.escape(", ".join(
-                       control["parameters"])) + ") is not determined by it. Every candidate re-fits "
-                   "these base parameters together with its own on calibrate + diagnose, and so does "
-                   f"a control <i>{CONTROL}</i> (base re-fit only, no effect, same freedom and "
-                   "budget; where a candidate's re-fitted values fit these bundles better without "
-                   "the effect, the control takes them): "
-                   + html.escape(", ".join(f"{k} = {v:.4g}" for k, v in control["parameters"].items()))
-                   + f"; its gap: diagnose {control['gap']['diagnose']:.3g}, holdout "
-                   f"{control['gap']['holdout']:.3g} (base: {gaps.get('diagnose', float('nan')):.3g}, "
-                   f"{gaps.get('holdout', float('nan')):.3g}). The 'before' gaps, reductions and "
-                   "the significance rule below are relative to this control, so a candidate wins "
-                   "only for what its own physics adds to the re-fitted base.</p>")
-        sections.append(("Which: candidate effects", ctl + report._table(ranking[cols])
-                         + "<p>What each candidate is expected to change:</p>" + report._table(sig)
-                         + "<p>Parameters fitted on calibrate + diagnose bundles only. A base "
-                         "parameter the calibration bends to absorb a candidate's effect on the calibrate "
-                         "bundles (a sagging battery looks like a stronger motor droop) is re-calibrated "
-                         "there with the effect on, at every fitted value of the effect (last column; "
-                         "only if the calibration fitted it):</p>"
-                         + report._table(pd.DataFrame(
-                             [(r.effect, r.parameters, _profiled(r.effect, r.parameters))
-                              for r in ranking.itertuples()],
-                             columns=["effect", "fitted parameters", "re-calibrated with the effect on"]))))
-        before = f"control {CONTROL}" if control else "base"
-        figs.append(("How far: gap before and after",
-                     figures.gap_figure(out_dir / "gaps.png", ranking, before=before),
-                     f"Excess gap G per bundle set (How to read this); dashed/dotted lines: the {before} "
-                     "(the 'before' of every candidate); bold: significant by the rule."))
-        best = str(ranking.effect.iloc[0])
-        if cand_tables and best in cand_tables:
-            per = loc[["bundle", "state", "feature", "z", "z_se"]].merge(
-                cand_tables[best][["bundle", "state", "feature", "z", "z_se"]],
-                on=["bundle", "state", "feature"], suffixes=("_base", f"_with_{best}"))
-            per["role"] = [case.role(b) if case else "" for b in per.bundle]
-            per = per[["bundle", "role", "state", "feature", "z_base", f"z_with_{best}", "z_se_base",
-                       f"z_se_with_{best}"]]
-            sections.append((f"How far: per feature, base vs base + {best}",
-                             report._table(per.head(30)) + "<p>The 30 largest base discrepancies; the full "
-                             "table is gap_per_feature.csv beside this report.</p>"))
-            write_text(out_dir / "gap_per_feature.csv", per.to_csv(index=False))
-        if cand_tables:
-            # every candidate's rows, so a reader (or a re-ranking) sees what each one changed
-            long = pd.concat([t.assign(candidate=n, credited=signature_mask(t, n) if n in SIGNATURE_ROWS
-                                       else False) for n, t in {"base": loc, **cand_tables}.items()],
-                             ignore_index=True)
-            write_text(out_dir / "candidates.csv", long.to_csv(index=False))
-        tabs = {"base": loc, **({f"base + {verdict}": cand_tables[verdict]}
-                                if cand_tables and verdict in cand_tables else {})}
-        figs.append(("Measured vs base vs base + effect, per state",
-                     figures.z_by_state_figure(out_dir / "z_states.png", tabs, list(measured), roles),
-                     "Grey band: within measured scatter."))
-    if msegs:
-        figs.append(("Signals", figures.signals_figure(out_dir / "signals.png", msegs,
-                                                       {k: v for k, v in simsegs.items() if v}),
-                     "Measured torque with the segmentation (shaded) and the simulations."))
-    if len(loc):
-        write_text(out_dir / "localisation.csv", loc.to_csv(index=False))
-    hpath = report.write_html(out_dir / "report.html", doc, sections=sections, figures=figs,
-                              appendix=method)
-    return Outcome(doc, jpath, hpath, missing)
-
-
-def _profiled(effect: str, fitted: Mapping[str, float]) -> str:
-    """The base parameters a candidate re-calibrated, if it did (their fitted values are then
-    among the candidate's parameters); empty where the calibration had not fitted them."""
-    return ", ".join(n for n in EFFECTS[effect].profile if n in fitted)
-
-
-def _calibration_html(on: list[str], params: Mapping[str, float], cal: Mapping) -> str:
-    rows = [(t["name"], t["value"], t["sigma"], cal["features_before"].get(t["name"], float("nan")),
-             cal["features_after"].get(t["name"], float("nan"))) for t in cal["targets"]]
-    notes = "".join(f"<li>{html.escape(n)}</li>" for n in cal["notes"])
-    return (f"<p>Fitted on {html.escape(', '.join(on))} only ({cal['simulated_runs']} simulations): "
-            + html.escape(", ".join(f"{k} = {v:.4g}" for k, v in params.items()) or "nothing")
-            + ". Not determined by the targets, kept at the model's values: "
-            + html.escape(", ".join(cal["kept"]) or "none") + ".</p>"
-            + report._table(pd.DataFrame(rows, columns=["target", "measured", "sigma", "before", "after"]))
-            + (f"<ul>{notes}</ul>" if notes else ""))
