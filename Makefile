@@ -50,8 +50,9 @@ validate: fmus
 
 # sim-to-real gap diagnosis of a case folder -> results/diagnosis/<case>/ (diagnosis.json, report.html)
 CASE ?= ../shared/data/examples/ex_stribeck
+# RESUME=1 continues an interrupted run from its checkpoint
 diagnose: fmus
-	$(BIN)/impactsim diagnose $(CASE) --out results/diagnosis/$(notdir $(abspath $(CASE)))
+	$(BIN)/impactsim diagnose $(CASE) --out results/diagnosis/$(notdir $(abspath $(CASE))) $(if $(RESUME),--resume)
 
 clean:
 	rm -rf fmus/*.fmu fmus/.build build results

@@ -189,3 +189,48 @@ def test_a_candidate_is_not_credited_with_a_better_base_refit(tmp_path: Path) ->
     assert top["delta_chi2"] == pytest.approx(0.0, abs=1e-6)
     assert top["reduction"] == pytest.approx(0.0, abs=1e-9)
     assert d["verdict"] == "none"
+
+
+def test_an_interrupted_diagnosis_resumes_where_it_stopped(tmp_path: Path) -> None:
+    """Interrupted in its second candidate fit, a diagnosis resumed with the same inputs fits
+    only what was not finished and writes the same diagnosis.json as an uninterrupted run; with
+    other inputs the checkpoint is refused, without `resume` it is discarded."""
+    from impactsim.diagnosis.checkpoint import CheckpointError
+    from impactsim.diagnosis.generator import generate_case
+
+    case = generate_case(tmp_path / "c", "anvil_torsion_mode", seed=1, simulator=fake_engine,
+                         bundles=["hb_medium", "hb_fast", "hb_slow"])
+    flags = ("anvil.anvil_torsion_mode", "motor.battery_sag")
+    state: dict = {"stop": False, "seen": []}
+
+    def engine(params, bundles=None):
+        on = [f for f in flags if params.get(f)]
+        if on and on[0] not in state["seen"]:
+            state["seen"].append(on[0])
+        if state["stop"] and len(state["seen"]) > 1 and on == state["seen"][1:2]:
+            raise KeyboardInterrupt  # Ctrl-C during the second candidate's fit
+        return fake_engine(params, bundles)
+
+    kw = dict(effects=["battery_sag", "anvil_torsion_mode"], max_evaluations=4, n_boot=100, progress=False,
+              workers=1, simulator_factory=lambda c: engine)
+    full = diagnose(case, tmp_path / "full", **kw)
+    assert not (tmp_path / "full" / "checkpoint").exists()
+    first = state["seen"][0]
+    state.update(stop=True, seen=[])
+    with pytest.raises(KeyboardInterrupt):
+        diagnose(case, tmp_path / "out", **kw)
+    assert not (tmp_path / "out" / "diagnosis.json").exists()
+    with pytest.raises(CheckpointError, match="different case, FMU, option"):
+        diagnose(case, tmp_path / "out", resume=True, **{**kw, "max_evaluations": 5})
+    state.update(stop=False, seen=[])
+    o = diagnose(case, tmp_path / "out", resume=True, **kw)
+    assert first not in state["seen"]  # the finished fit came from the checkpoint
+    assert json.loads(o.json_path.read_text()) == json.loads(full.json_path.read_text())
+    assert not (tmp_path / "out" / "checkpoint").exists()
+    # a run that is not resumed starts afresh
+    state.update(stop=True, seen=[])
+    with pytest.raises(KeyboardInterrupt):
+        diagnose(case, tmp_path / "out2", **kw)
+    state.update(stop=False, seen=[])
+    diagnose(case, tmp_path / "out2", **kw)
+    assert first in state["seen"]

@@ -29,12 +29,17 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--replicates", type=int, default=1,
                    help="with --jaw-scatter: runs per bar bundle, with different scatter phases, pooled")
     p.add_argument("--boot", type=int, default=200, help="bootstrap replicates of the significance rule")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run into the same --out: the calibration, control and "
+                        "candidate fits it finished are taken from OUT/checkpoint (only if case, FMUs, "
+                        "options and code are unchanged); without it a new run starts afresh")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_diagnose)
 
 
 def _diagnose(args: argparse.Namespace) -> int:
     from .base_calibration import BaseCalibrator
+    from .checkpoint import CheckpointError
     from .report import ReportError
     from .run import default_simulator, diagnose
 
@@ -58,8 +63,9 @@ def _diagnose(args: argparse.Namespace) -> int:
                      effects=effects, max_evaluations=args.max_evaluations,
                      calibrator=None if args.no_calibrate else BaseCalibrator(
                          max_nfev=args.calibration_evaluations, progress=not args.no_progress),
-                     n_boot=args.boot, progress=not args.no_progress, simulator_factory=factory)
-    except (ReportError, OSError) as e:
+                     n_boot=args.boot, progress=not args.no_progress, simulator_factory=factory,
+                     resume=args.resume)
+    except (ReportError, CheckpointError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(f"verdict: {o.doc['verdict']}  (gap {o.doc['baseline']['gap']})")

@@ -5,6 +5,7 @@ missing columns, failing simulation, no fitting) is listed in the report instead
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -16,6 +17,7 @@ from tqdm import tqdm
 from ..measurement import MeasurementError, read_case
 from ..measurement.case import Case
 from . import report
+from .checkpoint import Checkpoint, signature
 from .effects import CONTROL, EFFECTS, refit_space
 from .features import Features
 from .fit import fit_effect
@@ -25,7 +27,7 @@ from .ranking import rank_candidates
 from .replicates import replicated
 from .results import Outcome, finish
 from .segmentation import Segmentation
-from .simulation import BundleRun, FmuSimulator, SimulationError, fmu_defaults
+from .simulation import RIG_FMU, BundleRun, FmuSimulator, SimulationError, fmu_defaults
 from .stats import sigmas
 
 SimulatorFactory = Callable[[Case], Callable]
@@ -71,12 +73,14 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
              calibrator: Calibrator | None = None,
              reference: Path | None = None, fit: bool = True, max_evaluations: int = 6,
              effects: list[str] | None = None, n_boot: int = 200, progress: bool = True,
-             workers: int = 2, refit_base: bool = True) -> Outcome:
+             workers: int = 2, refit_base: bool = True, resume: bool = False) -> Outcome:
     """Run the diagnosis of `case_dir` into `out_dir`. `reference`: instead of simulating, compare
     against the measured bundles of another case with the same bundle names (a sanity check of the
     localisation; no ranking then). `refit_base`: candidates re-fit the declared base parameters
     of the fitting bundles' rigs (effects.BASE_REFIT) and are judged against the control that
-    re-fits only those."""
+    re-fits only those. The calibration, the control and each candidate fit are checkpointed in
+    `out_dir/checkpoint/` as they finish; `resume`: take the finished ones from there
+    (checkpoint.py; CheckpointError if they were made with other inputs)."""
     # absolute before anything runs: nothing later may depend on the working directory
     case_dir, out_dir = Path(case_dir).resolve(), Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -102,6 +106,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     base: dict[str, Features] = {}
     bsegs: dict[str, Segmentation] = {}
     simulate = None
+    ckpt: Checkpoint | None = None
     base_label = "base"
     base_params: dict[str, float] = {}
     calibrated_on: list[str] = []
@@ -119,7 +124,18 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
         missing.append("no simulator: localisation and ranking need simulated bundles")
     else:
         simulate = simulator_factory(case)
-        if calibrator is None:
+        options = {"simulator": _describe(simulate), "calibrator": _describe(calibrator), "fit": fit,
+                   "max_evaluations": max_evaluations, "effects": effects, "n_boot": n_boot,
+                   "refit_base": refit_base}
+        sig = signature(case_dir, _fmus_of(simulate), options, exclude=out_dir)
+        ckpt = Checkpoint(out_dir / "checkpoint", sig, resume=resume)
+        if resume and ckpt.done() and progress:
+            tqdm.write(f"resuming from {ckpt.folder}: {', '.join(ckpt.done())} already done")
+        saved, n0 = ckpt.load("calibration"), len(missing)
+        if saved is not None:
+            base_params, calibrated_on, calibration, cal_missing = saved
+            missing += cal_missing
+        elif calibrator is None:
             missing.append("base model not re-calibrated on the calibrate bundles (no calibrator, e.g. "
                            "--no-calibrate): FMU default parameters are the base")
         else:
@@ -134,6 +150,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                                    "simulated_runs": cal.simulated_runs, "notes": list(cal.notes)}
             except Exception as e:  # noqa: BLE001 - any calibration failure ends in a partial report
                 missing.append(f"base calibration failed ({type(e).__name__}: {e}): FMU defaults used")
+        if saved is None:
+            ckpt.save("calibration", (base_params, calibrated_on, calibration, missing[n0:]))
         try:
             sims = simulate(base_params)
             for name, out in tqdm(sims.items(), desc="base features", disable=not progress):
@@ -228,9 +246,14 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                     "features": {**kept, **kept_h, **best[2], **hold_f}}
 
         refit_rigs = {k.split(":", 1)[0] for k in refit}
-        if refit:
+        saved = ckpt.load("control") if refit else None
+        if saved is not None:
+            control, csegs[CONTROL], refit, refit_rigs, ctl_missing = saved
+            missing += ctl_missing
+        elif refit:
             # the control first: the same base re-fit, no effect; candidates start from its values
             bar0 = tqdm(total=1, desc=f"control {CONTROL} ({', '.join(refit)})", disable=not progress)
+            n0 = len(missing)
             try:
                 fit_on, kept = acting(refit_rigs, fit_b)
                 hold_on, kept_h = acting(refit_rigs, hold)
@@ -245,6 +268,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 missing.append(f"base re-fit control failed ({e}): candidates fitted without base re-fit")
                 refit = {}
                 refit_rigs = set()
+            ckpt.save("control", (control, csegs.get(CONTROL), refit, refit_rigs, missing[n0:]))
             bar0.update(1)
             bar0.close()
 
@@ -262,6 +286,13 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             return fit_on, kept, prof, budget(fit_on, len(eff.parameters), n_refit)
 
         def try_one(name: str) -> tuple[str, object]:
+            saved = ckpt.load(f"candidate_{name}")
+            if saved is None:
+                saved = fit_one(name)
+                ckpt.save(f"candidate_{name}", saved)
+            return saved
+
+        def fit_one(name: str) -> tuple[str, object]:
             eff = EFFECTS[name]
             try:
                 fit_on, kept, prof, n_eval = plan(name)
@@ -310,10 +341,32 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 control["gap"] = {r: gap(cand_tables[CONTROL], case.names(r)) for r in report.SETS}
     elif simulate is not None:
         missing.append("candidate effects not fitted (--no-fit)")
-    return finish(out_dir, case.name, case, measured, msegs, loc, ranking, verdict, missing,
-                   {base_label: bsegs, **({verdict: csegs[verdict]} if verdict in csegs else {})},
-                   gaps=gaps, cand_tables=cand_tables, base_params=base_params,
-                   calibrated_on=calibrated_on, calibration=calibration, control=control)
+    out = finish(out_dir, case.name, case, measured, msegs, loc, ranking, verdict, missing,
+                 {base_label: bsegs, **({verdict: csegs[verdict]} if verdict in csegs else {})},
+                 gaps=gaps, cand_tables=cand_tables, base_params=base_params,
+                 calibrated_on=calibrated_on, calibration=calibration, control=control)
+    if ckpt is not None:  # the report holds everything now
+        ckpt.remove()
+    return out
+
+
+def _fmus_of(simulate: object) -> list[Path]:
+    """The FMU files a simulator runs (none known for other simulators than FmuSimulator)."""
+    if isinstance(simulate, FmuSimulator):
+        return [simulate.fmu_dir / RIG_FMU[r.rig] for r in simulate.runs.values()]
+    return []
+
+
+def _describe(obj: object) -> str:
+    """A simulator or calibrator as far as it decides results: its type and settings, not how
+    many workers it uses or whether it shows progress."""
+    if obj is None:
+        return "none"
+    if dataclasses.is_dataclass(obj):
+        fields = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)
+                  if f.name not in ("progress", "workers")}
+        return f"{type(obj).__qualname__}({fields!r})"
+    return f"{getattr(obj, '__module__', '')}.{getattr(obj, '__qualname__', type(obj).__qualname__)}"
 
 
 def _parallel(fn: Callable, items: list[str], workers: int, progress: bool) -> list:
