@@ -259,7 +259,16 @@ int solver_integrate(Instance *I, double t_end)
         inst_log(I, ST_ERROR, "logStatusError", "out of memory");
         return ST_ERROR;
     }
-    if ((rc = rhs(I, W, t, I->x, W->k[0], W->z0)) != RHS_OK) return fail(I, rc, t);
+    if (I->s->valid) {
+        /* the importer read outputs since the last step, so the instance's cached evaluation
+         * is f and z at this very point (every setter clears `valid`): the numbers rhs() would
+         * compute, one model evaluation per communication step saved (the bar's steps at the
+         * 4 us output interval take 8.5 evaluations) */
+        memcpy(W->k[0], I->xdot, sizeof(double) * (size_t)nx);
+        memcpy(W->z0, I->z, sizeof(double) * (size_t)I->mi->nz);
+    } else if ((rc = rhs(I, W, t, I->x, W->k[0], W->z0)) != RHS_OK) {
+        return fail(I, rc, t);
+    }
     /* inputs or parameters set since the last step may have moved an indicator */
     if (!inst_modes_consistent(I, W->z0)) {
         if (handle_event(I, W) != ST_OK) return ST_ERROR;
