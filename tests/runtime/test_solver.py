@@ -39,3 +39,25 @@ def test_a_step_from_the_cached_evaluation_is_the_step_without(fmu_any: tuple[in
     fresh, _ = _run(path, version, read_every_step=False, vary_input=vary_input)
     assert contacts > 0  # the run went through an impact
     assert cached.tobytes() == fresh.tobytes()
+
+
+def test_outputs_after_a_step_are_a_fresh_evaluation(fmu_any: tuple[int, Path]) -> None:
+    """After a step the solver hands its last evaluation to the output cache where it was at the
+    step's end point; setting the input to the value it has (which discards the cache) and
+    reading again must give the same bits, at every step through impacts and events."""
+    version, path = fmu_any
+    refs = vrs(path)
+    out = [refs[n] for n in OUT]
+    fmu = open_fmu(path, version, cs=True)
+    setter = fmu.setReal if version == 2 else fmu.setFloat64
+    tau = get_real(fmu, [refs["tau_in"]])
+    h, contacts = 1e-5, 0
+    for i in range(800):
+        fmu.doStep(i * h, h)
+        kept = np.array(get_real(fmu, out))
+        setter([refs["tau_in"]], tau)
+        fresh = np.array(get_real(fmu, out))
+        assert kept.tobytes() == fresh.tobytes(), f"step {i}"
+        contacts += kept[OUT.index("contact.tau")] != 0.0
+    assert contacts > 0
+    fmu.terminate()

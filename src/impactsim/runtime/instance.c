@@ -440,9 +440,9 @@ int inst_do_step(Instance *I, double tc, double h)
                  "doStep(t=%.17g, h=%.17g) does not continue from the FMU time %.17g", tc, h, t);
         return ST_ERROR;
     }
-    rc = solver_integrate(I, tc + h);
+    rc = solver_integrate(I, tc + h); /* leaves `valid` set only where its cache is exact */
     I->s->last_ok = I->s->time;
-    I->s->valid = 0;
+    if (rc != ST_OK) I->s->valid = 0;
     return rc;
 }
 

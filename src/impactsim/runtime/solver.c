@@ -17,6 +17,9 @@ enum { RHS_OK = 0, RHS_FAIL = 1, RHS_NONFINITE = 2 };
 
 typedef struct {
     double *k[7], *y1, *yt, *r[5], *z0, *z1, *zlo, *zhi, *zt, *ybuf, *wbuf, *xd;
+    /* the last model evaluation (k[0], z0, ybuf, wbuf) was at exactly the instance's time and
+     * state: at the end of a step it is the evaluation an output read would compute */
+    int at_point;
 } Work;
 
 static const double C2 = 1.0 / 5, C3 = 3.0 / 10, C4 = 4.0 / 5, C5 = 8.0 / 9;
@@ -245,7 +248,26 @@ static int handle_event(Instance *I, Work *W)
     inst_log(I, ST_OK, "logEvents", "state event at t=%.17g", I->s->time);
     if ((rc = inst_event_iteration(I)) != ST_OK) return rc;
     rc = rhs(I, W, I->s->time, I->x, W->k[0], W->z0);
+    W->at_point = rc == RHS_OK;
     return rc == RHS_OK ? ST_OK : fail(I, rc, I->s->time);
+}
+
+/* Hand the solver's last evaluation to the instance's cache when it was at the instance's
+ * point, so an output read after the step costs no evaluation; outputs must be finite, as
+ * inst_eval_raw demands (otherwise the read evaluates and reports them). */
+static void keep_evaluation(Instance *I, Work *W)
+{
+    const ModelInfo *mi = I->mi;
+    int i;
+    I->s->valid = 0;
+    if (!W->at_point) return;
+    for (i = 0; i < mi->ny; i++)
+        if (!isfinite(W->ybuf[i])) return;
+    memcpy(I->xdot, W->k[0], sizeof(double) * (size_t)mi->nx);
+    memcpy(I->y, W->ybuf, sizeof(double) * (size_t)mi->ny);
+    memcpy(I->z, W->z0, sizeof(double) * (size_t)mi->nz);
+    memcpy(I->w, W->wbuf, sizeof(double) * (size_t)mi->nw);
+    I->s->valid = 1;
 }
 
 int solver_integrate(Instance *I, double t_end)
@@ -269,6 +291,7 @@ int solver_integrate(Instance *I, double t_end)
     } else if ((rc = rhs(I, W, t, I->x, W->k[0], W->z0)) != RHS_OK) {
         return fail(I, rc, t);
     }
+    W->at_point = 0; /* ybuf, wbuf are not (yet) of this point */
     /* inputs or parameters set since the last step may have moved an indicator */
     if (!inst_modes_consistent(I, W->z0)) {
         if (handle_event(I, W) != ST_OK) return ST_ERROR;
@@ -278,7 +301,10 @@ int solver_integrate(Instance *I, double t_end)
         double remaining = t_end - t, hmin = 8.0 * DBL_EPSILON * fmax(fabs(t), fabs(t_end));
         double h_natural, fac, t_ev;
         int clipped = 0;
-        if (remaining <= hmin) break; /* rounding sliver: not worth a step */
+        if (remaining <= hmin) { /* rounding sliver: not worth a step */
+            W->at_point = 0;  /* the time moves to t_end without a new evaluation */
+            break;
+        }
         if (h <= 0.0) h = initial_step(I, W, t, rtol);
         if (hmax > 0.0 && h > hmax) h = hmax;
         h_natural = h;
@@ -292,6 +318,7 @@ int solver_integrate(Instance *I, double t_end)
                      t, last_rc == RHS_NONFINITE ? ": derivatives are NaN/Inf" : "");
             return ST_ERROR;
         }
+        W->at_point = 0;
         rc = rk_step(I, W, t, I->x, h, &err);
         last_rc = rc;
         if (rc == RHS_FAIL) return fail(I, rc, t);
@@ -309,8 +336,11 @@ int solver_integrate(Instance *I, double t_end)
             if (t_ev < t + h) {
                 rc = rk_step(I, W, t, I->x, t_ev - t, &err);
                 if (rc != RHS_OK) return fail(I, rc, t);
+                /* its last evaluation was at t + (t_ev - t), which rounding may put off t_ev */
+                W->at_point = t + (t_ev - t) == t_ev;
             } else {
                 t_ev = clipped ? t_end : t + h;
+                W->at_point = 0; /* the event search evaluated elsewhere since */
             }
             t = t_ev;
             memcpy(I->x, W->y1, sizeof(double) * (size_t)nx);
@@ -325,6 +355,7 @@ int solver_integrate(Instance *I, double t_end)
             }
             continue;
         }
+        W->at_point = !clipped || t + h == t_end; /* k[6] was evaluated at t + h */
         t = clipped ? t_end : t + h;
         memcpy(I->x, W->y1, sizeof(double) * (size_t)nx);
         memcpy(W->k[0], W->k[6], sizeof(double) * (size_t)nx);
@@ -333,8 +364,9 @@ int solver_integrate(Instance *I, double t_end)
         /* a step cut short to hit t_end says nothing against the natural step size */
         h = clipped ? fmax(h * fac, h_natural) : h * fac;
     }
+    if (I->s->time != t_end) W->at_point = 0;
     I->s->time = t_end;
     I->s->h_next = h;
-    I->s->valid = 0;
+    keep_evaluation(I, W);
     return ST_OK;
 }
