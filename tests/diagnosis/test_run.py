@@ -109,8 +109,16 @@ def test_diagnose_end_to_end_finds_the_withheld_effect(tmp_path: Path) -> None:
     top = d["ranking"][0]
     assert top["reduction"] >= 0.5 and top["gap_holdout_after"] < top["gap_holdout_before"]
     assert d["localization"][0]["state"] in ("4", "3c")  # ringing: during/after the pulse
+    # how far per feature: its totals are the ranking's gaps, and the ringing is where it shrinks
+    far = d["how_far"]
+    assert far["effect"] == "anvil_torsion_mode"
+    for s in ("diagnose", "holdout"):
+        assert far["total"][s]["gap_before"] == pytest.approx(top[f"gap_{s}_before"])
+        assert far["total"][s]["gap_after"] == pytest.approx(top[f"gap_{s}_after"])
+    worst = [r for r in far["per_feature"] if r["set"] == "holdout"][0]
+    assert worst["state"] == "4" and worst["gap_after"] < 0.5 * worst["gap_before"]
     html = o.html_path.read_text()
-    assert html.count("data:image/png;base64,") >= 4 and "anvil_torsion_mode" in html
+    assert html.count("data:image/png;base64,") >= 5 and "anvil_torsion_mode" in html
 
 
 def test_failing_calibration_gives_a_partial_report(tmp_path: Path) -> None:

@@ -100,3 +100,25 @@ def gap_figure(path: Path, ranking: pd.DataFrame, before: str = "base") -> Path:
     ax.set_xlabel("gap (excess chi² per row, sqrt; 0 = within sampling noise)")
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1))  # beside the bars, never on them
     return save_figure(fig, path, dpi=80)
+
+
+def feature_gap_figure(path: Path, per_feature: Sequence[Mapping], effect: str, before: str,
+                       top: int = 12) -> Path:
+    """Per bundle set (diagnose, holdout): the excess gap of the `top` features with the largest
+    gap before, before and after `effect` (how_far.py)."""
+    sets = ["diagnose", "holdout"]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 0.32 * top + 1.8), layout="constrained", squeeze=False)
+    for ax, s in zip(axes[0], sets):
+        # features within noise both before and after are left out
+        rows = [r for r in per_feature
+                if r["set"] == s and max(r["gap_before"] or 0, r["gap_after"] or 0) > 0][:top]
+        y = np.arange(len(rows))
+        g = {k: [np.nan if r[k] is None else r[k] for r in rows] for k in ("gap_before", "gap_after")}
+        ax.barh(y - 0.2, g["gap_before"], 0.4, label=before, color="#bbbbbb")
+        ax.barh(y + 0.2, g["gap_after"], 0.4, label=f"with {effect}", color="tab:green")
+        ax.set_yticks(y, [f"{r['state']} {r['feature']}" for r in rows], fontsize=8)
+        ax.invert_yaxis()
+        ax.set_title(f"{s} bundles")
+        ax.set_xlabel("gap G over the set's rows of the feature")
+    axes[0, 0].legend(fontsize=8, loc="lower right")
+    return save_figure(fig, path, dpi=80)

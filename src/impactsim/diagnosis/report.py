@@ -58,10 +58,12 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                    gaps: Mapping[str, float], localization: pd.DataFrame, ranking: pd.DataFrame | None,
                    verdict: str, rule: str, missing: Sequence[str] = (),
                    calibration: Mapping[str, Any] | None = None,
-                   control: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                   control: Mapping[str, Any] | None = None,
+                   how_far: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The `impact-diagnosis/1` document. Besides the spec's fields it carries
     `significance_rule`, `gap_definition`, `status` ("complete"/"partial") and `missing`
-    (what could not be done), so a partial report says what is missing."""
+    (what could not be done), so a partial report says what is missing, and `how_far`: the
+    best candidate's gap before and after per feature and bundle set (how_far.py)."""
     loc = localization[localization.z.notna()] if len(localization) else localization
     doc: dict[str, Any] = {
         "format": FORMAT,
@@ -95,6 +97,9 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                                          "relative to this control",
                           "parameters": {k: _num(v) for k, v in control["parameters"].items()},
                           "gap": {s: _num(control["gap"].get(s)) for s in SETS}}
+    if how_far:
+        # beyond the spec: "how far", per feature and in total (issue: in the JSON too)
+        doc["how_far"] = json.loads(json.dumps(how_far, default=float), parse_constant=lambda c: None)
     if ranking is not None:
         for r in ranking.itertuples():
             doc["ranking"].append({
@@ -177,6 +182,16 @@ def validate(doc: Mapping[str, Any]) -> None:
         hb, ha, red = vals["gap_holdout_before"], vals["gap_holdout_after"], vals["reduction"]
         if None not in (hb, ha, red) and hb > 0 and abs(red - (1 - ha / hb)) > 1e-9:
             bad.append(f"{w}.reduction: {red} != 1 - gap_holdout_after / gap_holdout_before")
+    far = doc.get("how_far")
+    if far is not None:
+        if not isinstance(far, Mapping) or far.get("effect") not in names:
+            bad.append("how_far.effect: not a candidate of the ranking")
+        else:
+            for i, r in enumerate(far.get("per_feature") or []):
+                for k in ("gap_base", "gap_before", "gap_after"):
+                    v = need(r, k, num, f"how_far.per_feature[{i}]", nullable=True)
+                    if v is not None and v < 0:
+                        bad.append(f"how_far.per_feature[{i}].{k}: negative")
     verdict = need(doc, "verdict", str, "")
     if verdict is not None and verdict != "none":
         if verdict not in EFFECTS:

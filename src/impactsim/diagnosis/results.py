@@ -16,6 +16,7 @@ from ..measurement.case import Case
 from . import figures, report
 from .effects import CONTROL, EFFECTS, SIGNATURE_ROWS, SIGNATURES, signature_mask
 from .features import DESCRIPTIONS, Features
+from .how_far import how_far
 from .localisation import heatmap
 from .ranking import MIN_DELTA_CHI2, MIN_FRACTION, RULE
 from .segmentation import Segmentation
@@ -39,8 +40,15 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
             base_params: Mapping[str, float] | None = None, calibrated_on: list[str] | None = None,
             calibration: Mapping | None = None, control: Mapping | None = None) -> Outcome:
     control = control if control and "gap" in control else None
+    best = str(ranking.effect.iloc[0]) if ranking is not None and len(ranking) else None
+    far = None
+    if best and cand_tables and best in cand_tables and case is not None:
+        # per feature, against what the ranking judges by: the control where there is one
+        ref = cand_tables[CONTROL] if control and CONTROL in cand_tables else loc
+        far = {"effect": best, "before": CONTROL if control else "base",
+               **how_far(loc, ref, cand_tables[best], {s: case.names(s) for s in report.SETS})}
     doc = report.build_document(name, calibrated_on=calibrated_on or [], calibration=calibration,
-                                control=control,
+                                control=control, how_far=far,
                                 parameters=dict(base_params or {}),
                                 gaps=gaps or {}, localization=loc, ranking=ranking, verdict=verdict,
                                 rule=RULE.format(alpha=0.05, min_delta_chi2=MIN_DELTA_CHI2,
@@ -123,7 +131,13 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
                      figures.gap_figure(out_dir / "gaps.png", ranking, before=before),
                      f"Excess gap G per bundle set (How to read this); dashed/dotted lines: the {before} "
                      "(the 'before' of every candidate); bold: significant by the rule."))
-        best = str(ranking.effect.iloc[0])
+        if far is not None:
+            figs.append((f"How far: per feature, {far['before']} vs with {best}",
+                         figures.feature_gap_figure(out_dir / "gap_features.png", far["per_feature"], best,
+                                                    far["before"]),
+                         f"Excess gap G of each feature over the rows of a bundle set, before (the "
+                         f"{far['before']}) and with {best} (diagnosis.json: how_far); the features with "
+                         "the largest gap before."))
         if cand_tables and best in cand_tables:
             per = loc[["bundle", "state", "feature", "z", "z_se"]].merge(
                 cand_tables[best][["bundle", "state", "feature", "z", "z_se"]],

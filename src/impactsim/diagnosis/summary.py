@@ -133,6 +133,16 @@ def which_html(doc: Mapping[str, Any]) -> str:
                          f"{best['delta_chi2_signature']:.3g} of the gap; in 95 % of bootstrap resamples of "
                          f"the measured impacts at least {best['delta_chi2_lower']:.3g} (needed: "
                          f"{best['delta_chi2_threshold']:.3g}).</p>")
+        far = doc.get("how_far") or {}
+        if far.get("effect") == v:
+            moved = sorted((r for r in far["per_feature"] if r["set"] == "holdout"
+                            and None not in (r["gap_before"], r["gap_after"])),
+                           key=lambda r: r["gap_after"] - r["gap_before"])[:3]
+            moved = [r for r in moved if r["gap_after"] < r["gap_before"]]
+            if moved:
+                parts.append("<p>On the held-out bundles it closes most of the gap in: " + "; ".join(
+                    f"{html.escape(STATE_NAMES.get(r['state'], r['state']))} {html.escape(r['feature'])} "
+                    f"({r['gap_before']:.3g} → {r['gap_after']:.3g})" for r in moved) + ".</p>")
         close = [r["effect"] for r in ranking[1:] if r.get("within_margin")]
         parts.append("<p>" + (f"Not to be told apart from it by these data: {html.escape(', '.join(close))}."
                               if close else "No other candidate comes within the significance margin.")
