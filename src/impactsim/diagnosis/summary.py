@@ -153,8 +153,9 @@ def which_html(doc: Mapping[str, Any]) -> str:
              f"{_gap(best['gap_holdout_after'])})"]
     reasons = why_not(best)
     parts.append(": " + "; ".join(reasons) + ".</p>" if reasons else ".</p>")
-    parts.append("<p>The remaining gap is either none of the listed effects or within what the base "
-                 "model's parameters can absorb.</p>")
+    parts.append("<p>What remains is then a difference none of the candidates is: the model's structure "
+                 "against the tool's, or an effect outside the vocabulary; the table of discrepancies "
+                 "below says where it is.</p>")
     return "".join(parts)
 
 
