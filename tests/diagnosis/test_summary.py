@@ -79,3 +79,14 @@ def test_a_verdict_is_summarised_with_its_holdout_reduction(sides) -> None:
     assert r.verdict == "battery_sag"
     assert f"shrinks from {row.gap_holdout_before:.3g} to" in text and f"by {row.reduction:.0%}" in text
     assert "motor.sag_V_per_kJ = 12.5" in text and "No other candidate" in text
+
+
+def test_a_summary_without_holdout_gaps_still_reads(sides) -> None:
+    """A case whose holdout bundles could not be read has no holdout gap (None in the
+    document): the summary says so instead of failing the report."""
+    r = rank_candidates(sides["meas_sag"], sides["base"], {"battery_sag": sides["sag"]}, **KW)
+    row = dict(r.table.iloc[0], parameters={}, within_margin=False, gap_holdout_before=None,
+               gap_holdout_after=None, reduction=None)
+    for verdict in ("battery_sag", "none"):
+        text = summary_html({"verdict": verdict, "ranking": [row]}, LOC, {})
+        assert "shrinks from – to –" in text or "gap – → –" in text

@@ -25,20 +25,24 @@ from .summary import summary_html
 
 @dataclass
 class Outcome:
+    """A finished diagnosis: its document, where it was written, and what could not be done."""
+
     doc: dict
     json_path: Path
     html_path: Path
     missing: list[str] = field(default_factory=list)
 
 
-
 def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, Features],
-            msegs: Mapping[str, Segmentation], loc: pd.DataFrame, ranking: pd.DataFrame | None,
-            verdict: str, missing: list[str], simsegs: Mapping[str, Mapping[str, Segmentation]],
-            *, gaps: Mapping[str, float] | None = None,
-            cand_tables: Mapping[str, pd.DataFrame] | None = None,
-            base_params: Mapping[str, float] | None = None, calibrated_on: list[str] | None = None,
-            calibration: Mapping | None = None, control: Mapping | None = None) -> Outcome:
+           msegs: Mapping[str, Segmentation], loc: pd.DataFrame, ranking: pd.DataFrame | None,
+           verdict: str, missing: list[str], simsegs: Mapping[str, Mapping[str, Segmentation]],
+           *, gaps: Mapping[str, float] | None = None,
+           cand_tables: Mapping[str, pd.DataFrame] | None = None,
+           base_params: Mapping[str, float] | None = None, calibrated_on: list[str] | None = None,
+           calibration: Mapping | None = None, control: Mapping | None = None) -> Outcome:
+    """Write `diagnosis.json` (validated), `report.html`, its figures and the CSV tables of
+    what run.py found into `out_dir`; `simsegs` are the simulated segmentations the signal
+    figure shows beside the measured ones `msegs`."""
     control = control if control and "gap" in control else None
     best = str(ranking.effect.iloc[0]) if ranking is not None and len(ranking) else None
     far = None

@@ -89,7 +89,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
         case = read_case(case_dir, errors="collect")
     except MeasurementError as e:
         return finish(out_dir, case_dir.resolve().name, None, {}, {}, pd.DataFrame(columns=["bundle", "z"]),
-                       None, "none", [f"case not readable: {e}"], {})
+                      None, "none", [f"case not readable: {e}"], {})
     for name, err in case.errors.items():
         missing.append(f"bundle {name} not usable: {err}")
     measured: dict[str, Features] = {}
@@ -248,7 +248,9 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
         refit_rigs = {k.split(":", 1)[0] for k in refit}
         saved = ckpt.load("control") if refit else None
         if saved is not None:
-            control, csegs[CONTROL], refit, refit_rigs, ctl_missing = saved
+            control, segs0, refit, refit_rigs, ctl_missing = saved
+            if segs0 is not None:  # None: the control had failed
+                csegs[CONTROL] = segs0
             missing += ctl_missing
         elif refit:
             # the control first: the same base re-fit, no effect; candidates start from its values

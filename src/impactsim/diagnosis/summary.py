@@ -97,6 +97,7 @@ def _params(p: Mapping[str, float | None]) -> str:
 
 
 def _gap(g: float | None) -> str:
+    """A gap as the document has it: None where a bundle set had no comparable row."""
     if g is None:
         return "–"
     return "0 (as close as the measured scatter can tell)" if g == 0 else f"{g:.3g}"
@@ -124,9 +125,9 @@ def which_html(doc: Mapping[str, Any]) -> str:
         parts = [f"<p>With <b>{html.escape(v)}</b> (key element {html.escape(e.key_element)}; expected "
                  f"to show as {html.escape(SIGNATURES.get(v, '?'))}) added and fitted "
                  f"({html.escape(_params(best['parameters']))}), "
-                 f"the gap on the {hold} shrinks from {best['gap_holdout_before']:.3g} to "
+                 f"the gap on the {hold} shrinks from {_gap(best['gap_holdout_before'])} to "
                  f"{_gap(best['gap_holdout_after'])}" + (f", by {red:.0%}" if red is not None else "")
-                 + f" (on the diagnose bundles, where it was fitted: {best['gap_diagnose_before']:.3g} to "
+                 + f" (on the diagnose bundles, where it was fitted: {_gap(best['gap_diagnose_before'])} to "
                  f"{_gap(best['gap_diagnose_after'])}).{_before(doc)}</p>"]
         if best.get("delta_chi2_lower") is not None:
             parts.append(f"<p>Where this effect should show, it removes Δχ² = "
@@ -149,7 +150,7 @@ def which_html(doc: Mapping[str, Any]) -> str:
                      + "</p>")
         return "".join(parts)
     parts = [f"<p>No candidate effect explains a significant part of the gap on the {hold}. "
-             f"Closest: <b>{html.escape(best['effect'])}</b> (gap {best['gap_holdout_before']:.3g} → "
+             f"Closest: <b>{html.escape(best['effect'])}</b> (gap {_gap(best['gap_holdout_before'])} → "
              f"{_gap(best['gap_holdout_after'])})"]
     reasons = why_not(best)
     parts.append(": " + "; ".join(reasons) + ".</p>" if reasons else ".</p>")
