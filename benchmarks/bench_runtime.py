@@ -98,8 +98,31 @@ def bench_repository_fmu(path: Path) -> dict[str, float]:
         for i in range(n):
             cs.doStep(i * 1e-5, 1e-5)
 
-    return {"n_states": nx, "rhs_eval_us": 1e6 * _best_per_call(rhs, 5000, repeats=3),
-            "cs_do_step_10us_us": 1e6 * _best_per_call(do_step, 200, repeats=3)}  # 0..2 ms
+    out = {"n_states": nx, "rhs_eval_us": 1e6 * _best_per_call(rhs, 5000, repeats=3),
+           "cs_do_step_10us_us": 1e6 * _best_per_call(do_step, 200, repeats=3)}  # 0..2 ms
+    if path.stem in RECORDED:
+        out["recorded_0_5s_s"] = recorded(path, RECORDED[path.stem])
+    return out
+
+
+# the combined FMUs as the diagnosis and the calibration run them, with these outputs
+RECORDED = {"HammerOnBar": ["measured_torque"],
+            "HammerOnBoltedJoint": ["socket_tau", "preload", "thread_torque"]}
+
+
+def recorded(path: Path, outputs: list[str]) -> float:
+    """Best of three wall times of 0.5 s simulated at the 4 us output interval through
+    cs_recording (doStep and an output read per step, the diagnosis' and calibration's runs)."""
+    from impactsim.cs_recording import extracted, record_cs
+
+    unpacked, md = extracted(str(path))
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        record_cs(unpacked, md, stop_time=0.5, output_interval=4e-6, outputs=outputs,
+                  start_values={"motor.n0_rpm": 12000.0})
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def main() -> None:
