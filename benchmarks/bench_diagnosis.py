@@ -24,6 +24,7 @@ from impactsim.atomic import write_text
 from impactsim.diagnosis.base_calibration import BaseCalibrator
 from impactsim.diagnosis.effects import EFFECTS
 from impactsim.diagnosis.generator import generate_case
+from impactsim.diagnosis.replicates import options_error
 from impactsim.diagnosis.run import default_simulator, diagnose
 
 HERE = Path(__file__).resolve().parent
@@ -53,8 +54,9 @@ def main(argv: list[str] | None = None) -> int:
     bad = [t for t in truths + cands if t not in every]
     if bad:
         p.error(f"unknown effect(s) {bad}; expected none or one of {list(EFFECTS)}")
-    if a.replicates > 1 and a.jaw_scatter == 0:
-        p.error("--replicates > 1 needs --jaw-scatter > 0 (without the scatter the replicates are identical)")
+    wrong = options_error(a.jaw_scatter, a.replicates)
+    if wrong:
+        p.error(wrong)
     for truth in truths:
         case = a.work / "cases" / f"case_{truth}"
         out = a.work / "diagnoses" / f"case_{truth}"

@@ -40,6 +40,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 def _diagnose(args: argparse.Namespace) -> int:
     from .base_calibration import BaseCalibrator
     from .checkpoint import CheckpointError
+    from .replicates import options_error
     from .report import ReportError
     from .run import default_simulator, diagnose
 
@@ -48,13 +49,9 @@ def _diagnose(args: argparse.Namespace) -> int:
     if unknown:
         print(f"error: --effects: unknown {unknown}; expected names from {list(EFFECTS)}", file=sys.stderr)
         return 2
-    if args.jaw_scatter < 0 or args.replicates < 1:
-        print("error: --jaw-scatter must be >= 0 and --replicates >= 1", file=sys.stderr)
-        return 2
-    if args.replicates > 1 and args.jaw_scatter == 0:
-        # without scatter every replicate run is the same run: K times the cost for nothing
-        print("error: --replicates > 1 needs --jaw-scatter > 0 (without the scatter the replicate "
-              "runs are identical)", file=sys.stderr)
+    bad = options_error(args.jaw_scatter, args.replicates)
+    if bad:
+        print(f"error: {bad}", file=sys.stderr)
         return 2
     factory = partial(default_simulator, jaw_scatter=args.jaw_scatter, replicates=args.replicates)
     try:

@@ -12,12 +12,9 @@ from typing import Any
 import pandas as pd
 
 from .localisation import gap
+from .report import _num
 
 SETS = ("diagnose", "holdout")
-
-
-def _num(x: float) -> float | None:
-    return None if pd.isna(x) else float(x)
 
 
 def how_far(base: pd.DataFrame, before: pd.DataFrame, after: pd.DataFrame,

@@ -30,6 +30,18 @@ SCATTER_PARAMETERS = ("jaws.scatter_k", "jaws.scatter_c", "jaws.scatter_mu")
 PHASES = tuple(f"jaws.scatter_phase{i}" for i in (1, 2, 3))
 
 
+def options_error(jaw_scatter: float, replicates: int) -> str | None:
+    """What is wrong with a --jaw-scatter / --replicates pair (None: nothing), for every command
+    that takes them."""
+    if jaw_scatter < 0 or replicates < 1:
+        return "--jaw-scatter must be >= 0 and --replicates >= 1"
+    if replicates > 1 and jaw_scatter == 0:
+        # without scatter every replicate run is the same run: K times the cost for nothing
+        return ("--replicates > 1 needs --jaw-scatter > 0 (without the scatter the replicate runs are "
+                "identical)")
+    return None
+
+
 def draw_phases(rng: np.random.Generator) -> dict[str, float]:
     """The three harmonics' phases of one record of the jaw scatter, uniform on 0..2 pi."""
     return {p: float(rng.uniform(0, 2 * np.pi)) for p in PHASES}
