@@ -45,6 +45,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -66,6 +67,31 @@ class Ranking:
 
 MIN_DELTA_CHI2 = 10.0  # a real effect explains at least this much chi² beyond resampling ...
 MIN_FRACTION = 0.1  # ... and at least this part of the chi² on its signature rows
+
+
+def failed_parts(row: Mapping[str, Any], min_delta_chi2: float = MIN_DELTA_CHI2) -> list[str]:
+    """The parts of the significance rule (module docstring) a ranking row fails; none: it is
+    significant. The one place the rule is decided (the report's summary words its result):
+    "sure" (the credited delta chi²'s lower quantile below its threshold), "gap" (the chi² where
+    it should show within noise), "holdout" (worse over all holdout rows), "recalibrated" (a
+    row with a magnitude-0 reference: the effect adds less than `min_delta_chi2` to it, or not
+    beyond resampling chance; the size and fraction tests are against the control)."""
+    def num(key: str) -> float:
+        v = row.get(key)
+        return np.nan if v is None else float(v)
+
+    out = []
+    if not num("delta_chi2_lower") >= num("delta_chi2_threshold"):
+        out.append("sure")
+    if not num("chi2_signature_before") > num("chi2_critical"):
+        out.append("gap")
+    if not num("delta_chi2") > 0:
+        out.append("holdout")
+    if row.get("delta_chi2_signature_vs_recalibrated") is not None and not (
+            num("delta_chi2_signature_vs_recalibrated") >= min_delta_chi2
+            and num("delta_chi2_lower_vs_recalibrated") > 0):
+        out.append("recalibrated")
+    return out
 
 
 def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Features],
@@ -103,7 +129,6 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
         lower = float(np.quantile(dc["boot"], alpha)) if n_boot and dc["n_rows"] else np.nan
         crit = float(stats.chi2.ppf(1 - alpha, dc["n_rows"])) if dc["n_rows"] else np.inf
         threshold = max(min_delta_chi2, min_fraction * dc["chi2_before"])
-        significant = bool(lower >= threshold and dc["chi2_before"] > crit and total["delta_chi2"] > 0)
         vs_ref = {}
         if references and name in references:
             tr = localise(measured, references[name], sig)
@@ -112,9 +137,6 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
             lower_r = float(np.quantile(dr["boot"], alpha)) if n_boot and dr["n_rows"] else np.nan
             vs_ref = {"delta_chi2_signature_vs_recalibrated": dr["delta_chi2"],
                       "delta_chi2_lower_vs_recalibrated": lower_r}
-            # the effect itself adds to its re-calibrated base: by at least the minimum, and
-            # not by resampling chance; the size and fraction tests are against the control
-            significant = significant and bool(dr["delta_chi2"] >= min_delta_chi2 and lower_r > 0)
         eff = EFFECTS.get(name)
         rows.append({"effect": name, "key_element": eff.key_element if eff else "",
                      "parameters": dict((parameters or {}).get(name, {})),
@@ -124,8 +146,8 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
                      "n_rows_holdout": total["n_rows"], "delta_chi2": total["delta_chi2"],
                      "n_rows_signature": dc["n_rows"], "chi2_signature_before": dc["chi2_before"],
                      "chi2_critical": crit, "delta_chi2_signature": dc["delta_chi2"],
-                     "delta_chi2_lower": lower, "delta_chi2_threshold": threshold, **vs_ref,
-                     "significant": significant})
+                     "delta_chi2_lower": lower, "delta_chi2_threshold": threshold, **vs_ref})
+        rows[-1]["significant"] = not failed_parts(rows[-1], min_delta_chi2)
     table = pd.DataFrame(rows)
     boot = pd.DataFrame(boots)
     rule = RULE.format(alpha=alpha, min_delta_chi2=min_delta_chi2, min_fraction=min_fraction)

@@ -14,7 +14,7 @@ import pandas as pd
 
 from .effects import EFFECTS, SIGNATURES
 from .features import DESCRIPTIONS
-from .ranking import MIN_DELTA_CHI2
+from .ranking import failed_parts
 
 STATE_NAMES = {"3c": "main impact (3c)", "3b": "weak re-impact (3b)", "3a": "weak edge impact (3a)",
                "4": "abatement after the pulse (4)", "5": "quiet rest of the cycle (5)",
@@ -67,29 +67,23 @@ def where_html(loc: pd.DataFrame, roles: Mapping[str, str], top: int = 3) -> str
 
 
 def why_not(r: Mapping[str, Any]) -> list[str]:
-    """The parts of the significance rule (ranking.RULE) a candidate fails, in words."""
-    out = []
-
+    """The parts of the significance rule a candidate fails (ranking.failed_parts), in words."""
     def num(key: str) -> float:
         v = r.get(key)
         return float("nan") if v is None else float(v)
 
-    lower, thr = num("delta_chi2_lower"), num("delta_chi2_threshold")
-    if not lower >= thr:
-        out.append(f"its credited improvement is not sure enough (5 % bootstrap quantile of Δχ² "
-                   f"{lower:.3g}, needed ≥ {thr:.3g})")
-    before, crit = num("chi2_signature_before"), num("chi2_critical")
-    if not before > crit:
-        out.append(f"where it should show, the measurement is within noise of the model (χ² {before:.3g} "
-                   f"on {num('n_rows_signature'):.0f} rows, noise level {crit:.3g})")
-    if not num("delta_chi2") > 0:
-        out.append(f"it makes the held-out bundles as a whole worse (Δχ² {num('delta_chi2'):.3g})")
-    if r.get("delta_chi2_signature_vs_recalibrated") is not None:
-        d, lo = num("delta_chi2_signature_vs_recalibrated"), num("delta_chi2_lower_vs_recalibrated")
-        if not (d >= MIN_DELTA_CHI2 and lo > 0):
-            out.append(f"it adds too little to its own re-calibrated base without the effect "
-                       f"(Δχ² {d:.3g}, 5 % quantile {lo:.3g})")
-    return out
+    words = {
+        "sure": f"its credited improvement is not sure enough (5 % bootstrap quantile of Δχ² "
+                f"{num('delta_chi2_lower'):.3g}, needed ≥ {num('delta_chi2_threshold'):.3g})",
+        "gap": f"where it should show, the measurement is within noise of the model (χ² "
+               f"{num('chi2_signature_before'):.3g} on {num('n_rows_signature'):.0f} rows, noise level "
+               f"{num('chi2_critical'):.3g})",
+        "holdout": f"it makes the held-out bundles as a whole worse (Δχ² {num('delta_chi2'):.3g})",
+        "recalibrated": f"it adds too little to its own re-calibrated base without the effect (Δχ² "
+                        f"{num('delta_chi2_signature_vs_recalibrated'):.3g}, 5 % quantile "
+                        f"{num('delta_chi2_lower_vs_recalibrated'):.3g})",
+    }
+    return [words[part] for part in failed_parts(r)]
 
 
 def _params(p: Mapping[str, float | None]) -> str:
