@@ -4,6 +4,7 @@ other (reference mode), and partial reports for broken cases."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -242,3 +243,25 @@ def test_an_interrupted_diagnosis_resumes_where_it_stopped(tmp_path: Path) -> No
     state.update(stop=False, seen=[])
     diagnose(case, tmp_path / "out2", **kw)
     assert first in state["seen"]
+
+
+def test_the_fit_progress_counts_every_bundle_run(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """The candidate bar's count of bundle runs is the number of bundles the engine simulated
+    after the base run (control and candidate fits, holdout predictions)."""
+    from impactsim.diagnosis.generator import generate_case
+
+    case = generate_case(tmp_path / "c", "anvil_torsion_mode", seed=1, simulator=fake_engine,
+                         bundles=["hb_medium", "hb_fast", "hb_slow"])
+    runs: list[int] = []
+
+    def engine(params, bundles=None):
+        out = fake_engine(params, bundles)
+        runs.append(len(out))
+        return out
+
+    diagnose(case, tmp_path / "out", simulator_factory=lambda c: engine, effects=["battery_sag",
+             "anvil_torsion_mode"], max_evaluations=4, n_boot=50, progress=True, workers=1)
+    err = capsys.readouterr().err
+    shown = [int(n) for n in re.findall(r"(\d+) bundle runs", err)]
+    assert "fitting anvil_torsion_mode" in err and "fitting battery_sag" in err
+    assert shown and max(shown) == sum(runs[1:]) > 10  # runs[0]: the base simulation

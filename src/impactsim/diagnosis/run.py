@@ -23,6 +23,7 @@ from .features import Features
 from .fit import fit_effect
 from .localisation import gap, localise
 from .pipeline import SIGNALS, bundle_features, simulated_bundle
+from .progress import FitProgress
 from .ranking import rank_candidates
 from .replicates import replicated
 from .results import Outcome, finish
@@ -171,6 +172,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     cand_tables: dict[str, pd.DataFrame] = {}
     csegs: dict[str, dict[str, Segmentation]] = {}
     if fit and simulate is not None:
+        status = FitProgress()
+        simulate = status.counting(simulate)
         fit_b = [b for b in case.names("calibrate", "diagnose") if b in measured]
         hold = [b for b in case.holdout if b in measured]
         cands, params = {}, {}
@@ -255,6 +258,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
         elif refit:
             # the control first: the same base re-fit, no effect; candidates start from its values
             bar0 = tqdm(total=1, desc=f"control {CONTROL} ({', '.join(refit)})", disable=not progress)
+            status.bar = None if bar0.disable else bar0
             n0 = len(missing)
             try:
                 fit_on, kept = acting(refit_rigs, fit_b)
@@ -272,6 +276,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                 refit_rigs = set()
             ckpt.save("control", (control, csegs.get(CONTROL), refit, refit_rigs, missing[n0:]))
             bar0.update(1)
+            status.bar = None
             bar0.close()
 
         def plan(name: str) -> tuple[list[str], dict[str, Features], list[tuple[str, float]], int]:
@@ -290,7 +295,11 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
         def try_one(name: str) -> tuple[str, object]:
             saved = ckpt.load(f"candidate_{name}")
             if saved is None:
-                saved = fit_one(name)
+                status.started(name)
+                try:
+                    saved = fit_one(name)
+                finally:
+                    status.finished(name)
                 ckpt.save(f"candidate_{name}", saved)
             return saved
 
@@ -322,7 +331,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
         refs: dict[str, dict[str, Features]] = {}
         # the costliest fits first, so that no worker idles at the end while one long fit runs
         # alone (the clearance, with two profiled parameters, had started last)
-        done = dict(_parallel(try_one, sorted(names, key=cost, reverse=True), workers, progress))
+        done = dict(_parallel(try_one, sorted(names, key=cost, reverse=True), workers, progress, status))
         for name, out in ((n, done[n]) for n in names):
             if isinstance(out, str):
                 missing.append(out)
@@ -371,14 +380,18 @@ def _describe(obj: object) -> str:
     return f"{getattr(obj, '__module__', '')}.{getattr(obj, '__qualname__', type(obj).__qualname__)}"
 
 
-def _parallel(fn: Callable, items: list[str], workers: int, progress: bool) -> list:
+def _parallel(fn: Callable, items: list[str], workers: int, progress: bool,
+              status: FitProgress | None = None) -> list:
     """fn over items on Dask's threaded scheduler (the FMU runs are C code called through ctypes,
     which releases the GIL, so candidate fits overlap), started in the items' order, with a tqdm
-    bar per finished item."""
+    bar per finished item (and `status` on it)."""
     import dask
     from dask.callbacks import Callback
 
     bar = tqdm(total=len(items), desc="candidate effects", disable=not progress)
+    if status is not None and not bar.disable:
+        status.bar = bar
+        status.show()
 
     class _Bar(Callback):
         def _posttask(self, key, result, dsk, state, id):  # noqa: A002, ANN001 - dask's signature
@@ -391,5 +404,7 @@ def _parallel(fn: Callable, items: list[str], workers: int, progress: bool) -> l
              for i, it in enumerate(items)]
     with _Bar():
         out = dask.compute(*tasks, scheduler="threads", num_workers=max(1, workers))
+    if status is not None:
+        status.bar = None
     bar.close()
     return list(out)
