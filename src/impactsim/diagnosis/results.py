@@ -19,7 +19,7 @@ from .features import DESCRIPTIONS, Features
 from .how_far import how_far
 from .localisation import heatmap
 from .ranking import MIN_DELTA_CHI2, MIN_FRACTION, RULE
-from .segmentation import Segmentation
+from .segmentation import STATES, Segmentation
 from .summary import summary_html
 
 
@@ -73,12 +73,9 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
     # the summary first, in words; the method last, for whoever checks the numbers
     roles = {n: case.role(n) for n in case.bundles} if case is not None else {}
     sections.insert(0, ("Summary", summary_html(doc, loc, roles)))
+    states = "; ".join(f"{s}: {text}" for s, (_, text) in STATES.items())
     method = [("How to read this", f"<p>{html.escape(report.GAP_DEFINITION)}</p><p>States: "
-               "3c main impact, 3b weak re-impact shortly after a main impact, 3a other weak (edge) "
-               "impact, 4 abatement in the 2 ms after the pulse (ringing, recoil), 5 the quiet rest of "
-               "the cycle (re-acceleration, jump-over, spring relaxation are not separable in the "
-               "measured torque), cycle = whole-cycle features, tightening = preload-curve "
-               f"features.</p><p>Significance: {html.escape(doc['significance_rule'])}.</p>")]
+               f"{html.escape(states)}.</p><p>Significance: {html.escape(doc['significance_rule'])}.</p>")]
     if calibration:
         sections.append(("Base calibration", _calibration_html(doc["baseline"]["calibrated_on"],
                                                                base_params or {}, calibration)))

@@ -15,10 +15,9 @@ import pandas as pd
 from .effects import EFFECTS, SIGNATURES
 from .features import DESCRIPTIONS
 from .ranking import failed_parts
+from .segmentation import STATES
 
-STATE_NAMES = {"3c": "main impact (3c)", "3b": "weak re-impact (3b)", "3a": "weak edge impact (3a)",
-               "4": "abatement after the pulse (4)", "5": "quiet rest of the cycle (5)",
-               "cycle": "whole cycle", "tightening": "preload curve"}
+STATE_NAMES = {s: label for s, (label, _) in STATES.items()}
 # a time reads best in the unit that keeps its mantissa between 1 and 1000
 _TIME_UNITS = ((1.0, "s"), (1e-3, "ms"), (1e-6, "µs"))
 SHARE_SHOWN = 0.10  # states holding less of the gap than this are not named
