@@ -7,7 +7,7 @@ SPEED  ?= medium
 JOINT  ?= bolted
 JOBS   ?= 2
 
-.PHONY: venv fmus test lint bench bench-diagnosis bench-scatter clean simulate validate diagnose
+.PHONY: venv fmus test lint bench bench-diagnosis bench-scatter bench-tolerance clean simulate validate diagnose
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -39,6 +39,10 @@ bench-diagnosis: fmus
 # CASES="dir ..." places those cases' bundles among the records
 bench-scatter: fmus
 	$(BIN)/python benchmarks/bench_scatter.py $(foreach c,$(CASES),--case $(c))
+
+# the solver tolerance against the diagnosis' resolution: features at several rtol (minutes)
+bench-tolerance: fmus
+	$(BIN)/python benchmarks/bench_tolerance.py
 
 # hammer + JOINT at SPEED (bolted: until 25 kN preload; bar: the 1 s Table 1 test) -> results/<run id>/
 simulate: fmus

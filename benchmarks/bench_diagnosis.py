@@ -26,6 +26,7 @@ from impactsim.diagnosis.effects import EFFECTS
 from impactsim.diagnosis.generator import generate_case
 from impactsim.diagnosis.replicates import options_error
 from impactsim.diagnosis.run import default_simulator, diagnose
+from impactsim.diagnosis.simulation import RTOL
 
 HERE = Path(__file__).resolve().parent
 
@@ -42,6 +43,7 @@ def main(argv: list[str] | None = None) -> int:
                         "to see whether the verdicts hold beyond one draw of the scatter")
     p.add_argument("--jaw-scatter", type=float, default=0.0, help="as impactsim diagnose --jaw-scatter")
     p.add_argument("--replicates", type=int, default=1, help="as impactsim diagnose --replicates")
+    p.add_argument("--rtol", type=float, default=RTOL, help="as impactsim diagnose --rtol")
     p.add_argument("--no-calibrate", action="store_true", help="FMU defaults as the base")
     p.add_argument("--calibration-evaluations", type=int, default=3)
     p.add_argument("--work", type=Path, default=HERE.parent / "results" / "bench_diagnosis")
@@ -71,7 +73,8 @@ def main(argv: list[str] | None = None) -> int:
             cal = None if a.no_calibrate else BaseCalibrator(max_nfev=a.calibration_evaluations)
             diagnose(case, out, effects=cands, max_evaluations=a.max_evaluations, n_boot=a.boot,
                      calibrator=cal, simulator_factory=partial(
-                         default_simulator, jaw_scatter=a.jaw_scatter, replicates=a.replicates))
+                         default_simulator, jaw_scatter=a.jaw_scatter, replicates=a.replicates,
+                         rtol=a.rtol))
             t_diag = time.perf_counter() - t0 - t_gen
             write_text(timing, json.dumps({"diagnose_s": t_diag}))
         else:  # resumed: the time of the run that made it, if it was recorded
@@ -92,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{truth:>24s} -> {d['verdict']:<24s} ({took})", flush=True)
     result = {"truths": truths, "candidates": cands, "duration_scale": a.duration_scale,
               "max_evaluations": a.max_evaluations, "calibrated_base": not a.no_calibrate,
-              "jaw_scatter": a.jaw_scatter, "replicates": a.replicates, "cases": rows,
+              "jaw_scatter": a.jaw_scatter, "replicates": a.replicates, "rtol": a.rtol, "cases": rows,
               "confusion": {r["truth"]: r["verdict"] for r in rows},
               "correct": sum(r["correct"] for r in rows), "n": len(rows)}
     a.out.parent.mkdir(parents=True, exist_ok=True)

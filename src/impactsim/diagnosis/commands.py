@@ -8,6 +8,7 @@ from functools import partial
 from pathlib import Path
 
 from .effects import EFFECTS
+from .simulation import RTOL
 
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
@@ -28,6 +29,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                         "on its stiffness, damping and top friction (0: off; replicates.py)")
     p.add_argument("--replicates", type=int, default=1,
                    help="with --jaw-scatter: runs per bar bundle, with different scatter phases, pooled")
+    p.add_argument("--rtol", type=float, default=RTOL,
+                   help=f"relative tolerance of the FMUs' solver (default {RTOL:g}; `make bench-tolerance` "
+                        "shows what a tighter one changes)")
     p.add_argument("--boot", type=int, default=200, help="bootstrap replicates of the significance rule")
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted run into the same --out: the calibration, control and "
@@ -53,7 +57,12 @@ def _diagnose(args: argparse.Namespace) -> int:
     if bad:
         print(f"error: {bad}", file=sys.stderr)
         return 2
-    factory = partial(default_simulator, jaw_scatter=args.jaw_scatter, replicates=args.replicates)
+    if not 0.0 < args.rtol < 1.0:
+        print(f"error: --rtol {args.rtol}: expected a relative tolerance in (0, 1), e.g. 1e-9",
+              file=sys.stderr)
+        return 2
+    factory = partial(default_simulator, jaw_scatter=args.jaw_scatter, replicates=args.replicates,
+                      rtol=args.rtol)
     try:
         o = diagnose(Path(args.case), Path(args.out),
                      reference=Path(args.reference) if args.reference else None, fit=not args.no_fit,

@@ -28,7 +28,7 @@ from .ranking import rank_candidates
 from .replicates import replicated
 from .results import Outcome, finish
 from .segmentation import Segmentation
-from .simulation import RIG_FMU, BundleRun, FmuSimulator, SimulationError, fmu_defaults
+from .simulation import RIG_FMU, RTOL, BundleRun, FmuSimulator, SimulationError, fmu_defaults
 from .stats import sigmas
 
 SimulatorFactory = Callable[[Case], Callable]
@@ -57,17 +57,18 @@ def noise_levels(case: Case) -> dict[str, dict[str, float]]:
 
 
 def default_simulator(case: Case, *, jaw_scatter: float = 0.0, replicates: int = 1,
-                      seed: int = 0) -> FmuSimulator:
-    """One run per bundle of the bundle's duration. With `jaw_scatter` > 0 the jaw contact's
-    per-passage scatter is on with that log-normal sigma, and every bar bundle is simulated
-    `replicates` times with different phases and pooled (replicates.py); the phases, drawn from
-    `seed`, are the same at every parameter value. A bolted bundle runs once: its record is one
-    whole tightening, and its runs are the costlier ones."""
+                      seed: int = 0, rtol: float = RTOL) -> FmuSimulator:
+    """One run per bundle of the bundle's duration, at the solver tolerance `rtol`. With
+    `jaw_scatter` > 0 the jaw contact's per-passage scatter is on with that log-normal sigma, and
+    every bar bundle is simulated `replicates` times with different phases and pooled
+    (replicates.py); the phases, drawn from `seed`, are the same at every parameter value. A
+    bolted bundle runs once: its record is one whole tightening, and its runs are the costlier
+    ones."""
     runs = {n: BundleRun(b.meta.rig, b.meta.speed, float(b.data.time_s.iloc[-1]))
             for n, b in case.bundles.items()}
     if jaw_scatter > 0:
         runs = replicated(runs, {"hopkinson_bar": replicates}, jaw_scatter, seed)
-    return FmuSimulator(runs)
+    return FmuSimulator(runs, rtol=rtol)
 
 
 def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFactory | None = default_simulator,

@@ -16,6 +16,9 @@ import numpy as np
 from ..cs_recording import StopAt, extracted, record_cs
 
 REPO = Path(__file__).resolve().parents[3]
+# the FMU solver's relative tolerance: `make bench-tolerance` compares the features it gives
+# with tighter runs in units of the diagnosis' sigma (README)
+RTOL = 1e-8
 SPEED_RPM = {"slow": 10000.0, "medium": 12000.0, "fast": 16000.0}
 RIG_FMU = {"hopkinson_bar": "HammerOnBar.fmu", "bolted_joint": "HammerOnBoltedJoint.fmu"}
 # bundle column -> FMU output. Bolted joint: the spec's torque is "at the socket / bolt head";
@@ -68,7 +71,7 @@ class FmuSimulator:
     runs: dict[str, BundleRun]
     fmu_dir: Path = REPO / "fmus"
     output_interval: float = 4e-6
-    rtol: float = 1e-8
+    rtol: float = RTOL
     workers: int = 2
 
     def run_one(self, bundle: str, params: Mapping[str, float], extra: Mapping[str, float] | None = None
