@@ -93,7 +93,8 @@ def main(argv: list[str] | None = None) -> int:
                      "missing": d["missing"]})
         took = f"{t_diag:.0f} s" if t_diag is not None else "resumed, not timed"
         print(f"{truth:>24s} -> {d['verdict']:<24s} ({took})", flush=True)
-    result = {"truths": truths, "candidates": cands, "duration_scale": a.duration_scale,
+    result = {"machine": machine_gauge(), "truths": truths, "candidates": cands,
+              "duration_scale": a.duration_scale,
               "max_evaluations": a.max_evaluations, "calibrated_base": not a.no_calibrate,
               "jaw_scatter": a.jaw_scatter, "replicates": a.replicates, "rtol": a.rtol, "cases": rows,
               "confusion": {r["truth"]: r["verdict"] for r in rows},
@@ -104,6 +105,19 @@ def main(argv: list[str] | None = None) -> int:
     os.replace(tmp, a.out)
     print(f"{result['correct']}/{result['n']} correct; wrote {a.out}")
     return 0
+
+
+def machine_gauge() -> dict[str, object]:
+    """What the run times were taken on: the CPU, and bench_runtime's gauge (0.5 s of the bar
+    rig recorded, best of three; runtime.json holds the same figure), measured when the JSON is
+    written. Machines of the same kind have differed by 4x in it."""
+    from bench_runtime import RECORDED, recorded
+
+    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                if line.startswith("model name")), "") if Path("/proc/cpuinfo").is_file() else ""
+    fmu = HERE.parent / "fmus" / "HammerOnBar.fmu"
+    return {"cpu": cpu, "cpus": os.cpu_count(),
+            "HammerOnBar_recorded_0_5s_s": recorded(fmu, RECORDED["HammerOnBar"]) if fmu.is_file() else None}
 
 
 if __name__ == "__main__":
