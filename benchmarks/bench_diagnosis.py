@@ -26,7 +26,7 @@ from impactsim.diagnosis.effects import EFFECTS
 from impactsim.diagnosis.generator import generate_case
 from impactsim.diagnosis.replicates import options_error
 from impactsim.diagnosis.run import default_simulator, diagnose
-from impactsim.diagnosis.simulation import RTOL
+from impactsim.diagnosis.simulation import RTOL, rtol_error
 
 HERE = Path(__file__).resolve().parent
 
@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     bad = [t for t in truths + cands if t not in every]
     if bad:
         p.error(f"unknown effect(s) {bad}; expected none or one of {list(EFFECTS)}")
-    wrong = options_error(a.jaw_scatter, a.replicates)
+    wrong = options_error(a.jaw_scatter, a.replicates) or rtol_error(a.rtol)
     if wrong:
         p.error(wrong)
     for truth in truths:

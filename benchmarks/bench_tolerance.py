@@ -49,8 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     metas = {n: b.meta for n, b in case.bundles.items()}
     feats, wall = {}, {}
     for rtol in tqdm(rtols, desc="tolerances"):
-        sim = default_simulator(case)
-        sim.rtol = rtol
+        sim = default_simulator(case, rtol=rtol)
         t0 = time.perf_counter()
         out = sim({})
         wall[rtol] = time.perf_counter() - t0

@@ -8,7 +8,7 @@ from functools import partial
 from pathlib import Path
 
 from .effects import EFFECTS
-from .simulation import RTOL
+from .simulation import RTOL, rtol_error
 
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
@@ -57,9 +57,9 @@ def _diagnose(args: argparse.Namespace) -> int:
     if bad:
         print(f"error: {bad}", file=sys.stderr)
         return 2
-    if not 0.0 < args.rtol < 1.0:
-        print(f"error: --rtol {args.rtol}: expected a relative tolerance in (0, 1), e.g. 1e-9",
-              file=sys.stderr)
+    bad = rtol_error(args.rtol)
+    if bad:
+        print(f"error: {bad}", file=sys.stderr)
         return 2
     factory = partial(default_simulator, jaw_scatter=args.jaw_scatter, replicates=args.replicates,
                       rtol=args.rtol)

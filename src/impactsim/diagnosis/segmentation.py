@@ -41,23 +41,24 @@ import pandas as pd
 from ..pulses import _lobe, detect_pulses, is_main
 
 THRESHOLD_NM = 20.0
-# the states these rules give, as the report names them: label, and what the rules put there
-STATES = {
-    "3c": ("main impact (3c)", "main impact"),
-    "3b": ("weak re-impact (3b)", "weak re-impact shortly after a main impact"),
-    "3a": ("weak edge impact (3a)", "other weak (edge) impact"),
-    "4": ("abatement after the pulse (4)", "abatement in the 2 ms after the pulse (ringing, recoil)"),
-    "5": ("quiet rest of the cycle (5)", "the quiet rest of the cycle (re-acceleration, jump-over, "
-          "spring relaxation are not separable in the measured torque)"),
-    "cycle": ("whole cycle", "whole-cycle features"),
-    "tightening": ("preload curve", "preload-curve features"),
-}
 MERGE_GAP_S = 2e-3
 REIMPACT_FRACTION = 0.3
 ABATEMENT_S = 2e-3
 PRELOAD_BEFORE_S = (1.2e-3, 0.2e-3)
 PRELOAD_AFTER_S = 1e-3
 THREAD_MARGIN_S = 0.5e-3
+# the states these rules give, as the report names them: label, and what the rules put there
+STATES = {
+    "3c": ("main impact (3c)", "main impact"),
+    "3b": ("weak re-impact (3b)", "weak re-impact shortly after a main impact"),
+    "3a": ("weak edge impact (3a)", "other weak (edge) impact"),
+    "4": ("abatement after the pulse (4)",
+          f"abatement in the {ABATEMENT_S * 1e3:g} ms after the pulse (ringing, recoil)"),
+    "5": ("quiet rest of the cycle (5)", "the quiet rest of the cycle (re-acceleration, jump-over, "
+          "spring relaxation are not separable in the measured torque)"),
+    "cycle": ("whole cycle", "whole-cycle features"),
+    "tightening": ("preload curve", "preload-curve features"),
+}
 
 
 @dataclass
