@@ -217,3 +217,22 @@ def test_state_select_avoid_and_always() -> None:
 def test_state_select_always_that_cannot_hold_is_an_error() -> None:
     with pytest.raises(ModelError, match=r"x has stateSelect = StateSelect.always.*der\(x\)"):
         ode_for(LIB, "CompilerTests.AlwaysUnreachable")
+
+
+@pytest.mark.parametrize("model", ["CompilerTests.OneSidedContact", "CompilerTests.NonlinearLoop",
+                                   "CompilerTests.Events"])
+def test_deriv_is_eval_without_outputs_bit_for_bit(model: str) -> None:
+    """The solver's stages use `deriv`; its xdot and z must be eval's to the last bit, or the FMU's
+    trajectories would depend on where outputs happen to be read."""
+    ode = ode_for(LIB, model)
+    rng = np.random.default_rng(7)
+    pv = [q.default for q in ode.dae.tunable]
+    pc = ode.calc_params(pv) if ode.dae.tunable else []
+    for _ in range(20):
+        t = float(rng.uniform(0.0, 2.0))
+        x = rng.normal(size=len(ode.states)).tolist()
+        u = rng.normal(size=len(ode.dae.inputs)).tolist()
+        m = rng.integers(0, 2, size=len(ode.dae.relations.items)).astype(float).tolist()
+        xdot, _, z, _ = (np.array(v.full()).ravel() for v in ode.eval(t, x, u, pv, pc, m))
+        xdot_d, z_d = (np.array(v.full()).ravel() for v in ode.deriv(t, x, u, pv, pc, m))
+        assert np.array_equal(xdot, xdot_d) and np.array_equal(z, z_d)

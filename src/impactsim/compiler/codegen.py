@@ -46,14 +46,76 @@ def _call(fname: str, f: ca.Function, args: list[str], results: list[str]) -> st
     )
 
 
+# Every call site of these functions remembers its last argument and result. Many arguments
+# stay the same over thousands of evaluations: the per-pass scatter terms (sin, exp of constants
+# of a hammer pass) and the contact laws' powers while a contact is open (pow(0, n)). A hit
+# returns the very value the call would, so results are bit for bit those without the memo;
+# arguments are compared as bit patterns (sin(-0.0) is -0.0, and a NaN never matches itself).
+MEMOIZED = ("sin", "cos", "exp", "tanh", "pow")
+_CALL = re.compile(r"(?<![\w.])(" + "|".join(MEMOIZED) + r")\(")
+_MEMO_PRELUDE = """
+/* impactsim: call-site memo of transcendental functions (compiler/codegen.py, MEMOIZED) */
+#include <string.h>
+#if defined(__GNUC__)
+#define IMP_THREAD __thread
+#elif defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L
+#define IMP_THREAD _Thread_local
+#endif
+#ifdef IMP_THREAD
+typedef struct { unsigned long long a, b; double v; int ok; } imp_memo_t;
+/* one memo per thread: instances in different threads share nothing */
+static IMP_THREAD imp_memo_t imp_memo[%(n)d];
+static inline unsigned long long imp_bits(double x) {
+  unsigned long long k; memcpy(&k, &x, sizeof k); return k; }
+#define IMP_MEMO1(f) \\
+  static inline double imp_##f(int i, double x) { \\
+    imp_memo_t *c = &imp_memo[i]; unsigned long long k = imp_bits(x); \\
+    if (c->ok && c->a == k) return c->v; \\
+    c->a = k; c->ok = 1; return c->v = f(x); }
+IMP_MEMO1(sin) IMP_MEMO1(cos) IMP_MEMO1(exp) IMP_MEMO1(tanh)
+static inline double imp_pow(int i, double x, double y) {
+  imp_memo_t *c = &imp_memo[i]; unsigned long long k = imp_bits(x), l = imp_bits(y);
+  if (c->ok && c->a == k && c->b == l) return c->v;
+  c->a = k; c->b = l; c->ok = 1; return c->v = pow(x, y); }
+#else
+#define imp_sin(i, x) sin(x)
+#define imp_cos(i, x) cos(x)
+#define imp_exp(i, x) exp(x)
+#define imp_tanh(i, x) tanh(x)
+#define imp_pow(i, x, y) pow(x, y)
+#endif
+"""
+
+
+def memoize_calls(c_text: str) -> str:
+    """Route each call of a MEMOIZED function in CasADi's statements through its own memo."""
+    sites = 0
+
+    def site(m: re.Match[str]) -> str:
+        nonlocal sites
+        sites += 1
+        return f"imp_{m.group(1)}({sites - 1}, "
+
+    lines = [(_CALL.sub(site, ln) if re.match(r"\s+a\d+=", ln) else ln)
+             for ln in c_text.splitlines(keepends=True)]
+    if not sites:
+        return c_text
+    head = "#include <math.h>\n"
+    text = "".join(lines)
+    if head not in text:
+        raise ValueError("CasADi's generated code no longer includes <math.h> where expected")
+    return text.replace(head, head + _MEMO_PRELUDE % {"n": sites}, 1)
+
+
 def generate_c(ode: Ode, identifier: str, token: str) -> dict[str, str]:
     """Return {file name: C text} for model_funcs.c/.h and model_glue.c."""
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator("model_funcs.c", {"with_header": True, "casadi_int": "int"})
-        for f in (ode.eval, ode.jvp, ode.calc_params, ode.start):
+        for f in (ode.eval, ode.deriv, ode.jvp, ode.calc_params, ode.start):
             cg.add(f)
         cg.generate(tmp + "/")
         sources = {n: (Path(tmp) / n).read_text() for n in ("model_funcs.c", "model_funcs.h")}
+    sources["model_funcs.c"] = memoize_calls(sources["model_funcs.c"])
     dae = ode.dae
     nominals = []
     for n in ode.states:
@@ -85,6 +147,10 @@ def generate_c(ode: Ode, identifier: str, token: str) -> dict[str, str]:
         "               const double *pc, const double *m, double *xdot, double *y, double *z,\n"
         "               double *w) {\n",
         _call("mdl_eval", ode.eval, ["&t", "x", "u", "p", "pc", "m"], ["xdot", "y", "z", "w"]),
+        "}\n\n",
+        "int model_deriv(double t, const double *x, const double *u, const double *p,\n"
+        "                const double *pc, const double *m, double *xdot, double *z) {\n",
+        _call("mdl_deriv", ode.deriv, ["&t", "x", "u", "p", "pc", "m"], ["xdot", "z"]),
         "}\n\n",
         "int model_jvp(double t, const double *x, const double *u, const double *p,\n"
         "              const double *pc, const double *m, const double *dx, const double *du,\n"

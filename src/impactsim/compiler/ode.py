@@ -4,7 +4,7 @@ Each BLT block is solved in order: symbolically when it is linear in its unknown
 for mechanical networks, whose torques enter linearly), otherwise by a code-generated Newton
 iteration (CasADi `fast_newton`). The result is one function
 `eval(t, x, u, p, pc, m) -> (der(x), y, z, w)` plus parameter, start-value and directional-
-derivative functions.
+derivative functions, and `deriv`, the part of `eval` the integrator's stages need (der(x), z).
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ class Ode:
     outputs: list[str]
     locals: list[str]
     eval: ca.Function  # (t, x, u, p, pc, m) -> (xdot, y, z, w)
+    deriv: ca.Function  # (t, x, u, p, pc, m) -> (xdot, z): eval without outputs and locals
     jvp: ca.Function  # (t, x, u, p, pc, m, dx, du) -> (dxdot, dy)
     calc_params: ca.Function  # (p) -> pc
     start: ca.Function  # (t, p, pc) -> x0
@@ -97,16 +98,22 @@ def to_ode(dae: Dae) -> Ode:
     args = [t, _vec(x), _vec(u), _vec(p), _vec(pc), _vec(m)]
     names_in = ["t", "x", "u", "p", "pc", "m"]
     outs_sx = [_vec(xdot), _vec(y), _vec(z), _vec(w)]
+    # Common subexpressions are merged: the same operations on the same operands, so the values
+    # are bit for bit those of the unmerged graph (the models repeat e.g. the jaw law's powers).
     if n_nonlinear:
-        f_sx = ca.Function("mdl_eval_sx", args + [vs for vs, _, _ in values.newton], outs_sx)
+        f_sx = ca.Function("mdl_eval_sx", args + [vs for vs, _, _ in values.newton], outs_sx,
+                           {"cse": True})
         f = _with_newton(f_sx, knowns, values, args, names_in)
-        sym = ca.MX.sym
+        sym, opts = ca.MX.sym, {}
     else:
-        f = ca.Function("mdl_eval", args, outs_sx, names_in, ["xdot", "y", "z", "w"])
-        sym = ca.SX.sym
+        f = ca.Function("mdl_eval", args, outs_sx, names_in, ["xdot", "y", "z", "w"],
+                        {"cse": True})
+        sym, opts = ca.SX.sym, {"cse": True}
     a = [sym(n, arg.shape[0]) for n, arg in zip(names_in, args)]
     dx, du = sym("dx", len(x)), sym("du", len(u))
     outs = f(*a)
+    # the integrator's stages need neither outputs nor locals: a third of the operations
+    deriv = ca.Function("mdl_deriv", a, [outs[0], outs[2]], names_in, ["xdot", "z"], opts)
     xu, seed = ca.vertcat(a[1], a[2]), ca.vertcat(dx, du)
     jvp = ca.Function("mdl_jvp", a + [dx, du],
                       [ca.jtimes(outs[0], xu, seed), ca.jtimes(outs[1], xu, seed)],
@@ -122,8 +129,8 @@ def to_ode(dae: Dae) -> Ode:
     starts = state_starts(dae, state_names, x, value, u + m + newton_syms, p_defaults)
     start = ca.Function("mdl_start", [t, _vec(p), _vec(pc)], [_vec(starts)],
                         ["t", "p", "pc"], ["x0"])
-    return Ode(dae, state_names, x, [f"der({n})" for n in state_names], outputs, locals_, f, jvp,
-               calc, start, len(blocks), n_nonlinear, n_aliases, dependencies)
+    return Ode(dae, state_names, x, [f"der({n})" for n in state_names], outputs, locals_, f, deriv,
+               jvp, calc, start, len(blocks), n_nonlinear, n_aliases, dependencies)
 
 
 def _check_state_select(dae: Dae, st: Structure, state_idx: list[int]) -> None:

@@ -146,26 +146,36 @@ int inst_check_token(const Instance *I, const char *token)
 
 /* ---- value references ------------------------------------------------------------------- */
 
+/* number of value references of each kind, in value-reference order (README.md) */
+static void vr_sizes(const ModelInfo *mi, int sizes[VK_INVALID])
+{
+    const int n[VK_INVALID] = {1, mi->nx, mi->nx, mi->nu, mi->ny, mi->np, mi->npc, mi->nw, 1, 1,
+                               mi->nz};
+    memcpy(sizes, n, sizeof n);
+}
+
 unsigned inst_vr_first(const Instance *I, VarKind kind)
 {
-    const ModelInfo *mi = I->mi;
-    const int sizes[] = {1, mi->nx, mi->nx, mi->nu, mi->ny, mi->np, mi->npc, mi->nw, 1, 1, mi->nz};
+    int sizes[VK_INVALID], k;
     unsigned first = 0;
-    int k;
+    vr_sizes(I->mi, sizes);
     for (k = 0; k < (int)kind && k < VK_INVALID; k++) first += (unsigned)sizes[k];
     return first;
 }
 
+/* one pass over the kinds: every getter and setter call resolves each reference */
 VarKind inst_vr_kind(const Instance *I, unsigned vr, int *index)
 {
-    int k;
-    for (k = VK_EVENT; k >= 0; k--) {
-        unsigned first = inst_vr_first(I, (VarKind)k);
-        unsigned next = inst_vr_first(I, (VarKind)(k + 1));
+    int sizes[VK_INVALID], k;
+    unsigned first = 0;
+    vr_sizes(I->mi, sizes);
+    for (k = 0; k < VK_INVALID; k++) {
+        unsigned next = first + (unsigned)sizes[k];
         if (vr >= first && vr < next) {
             *index = (int)(vr - first);
             return (VarKind)k;
         }
+        first = next;
     }
     *index = -1;
     return VK_INVALID;
@@ -215,6 +225,16 @@ int inst_eval_at(Instance *I, double t, const double *x, double *xdot, double *y
     inst_inputs_at(I, t, I->ueff);
     if (model_eval(t, x, I->ueff, I->p, I->pc, I->m, xdot, y, z, w) != 0) {
         inst_log(I, ST_ERROR, "logStatusError", "model_eval failed at t=%.17g", t);
+        return ST_ERROR;
+    }
+    return ST_OK;
+}
+
+int inst_deriv_at(Instance *I, double t, const double *x, double *xdot, double *z)
+{
+    inst_inputs_at(I, t, I->ueff);
+    if (model_deriv(t, x, I->ueff, I->p, I->pc, I->m, xdot, z) != 0) {
+        inst_log(I, ST_ERROR, "logStatusError", "model_deriv failed at t=%.17g", t);
         return ST_ERROR;
     }
     return ST_OK;

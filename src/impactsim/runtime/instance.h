@@ -87,6 +87,8 @@ void inst_inputs_at(Instance *I, double t, double *u);
 int inst_eval(Instance *I);
 int inst_eval_at(Instance *I, double t, const double *x, double *xdot, double *y, double *z,
                  double *w);
+/* xdot and z alone (model_deriv), for the solver's stages */
+int inst_deriv_at(Instance *I, double t, const double *x, double *xdot, double *z);
 int inst_check_finite(const Instance *I, double t, const double *xdot, const double *y,
                       const double *z);
 

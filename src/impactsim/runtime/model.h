@@ -21,6 +21,9 @@ int model_calc_params(const double *p, double *pc);
 int model_start(double t0, const double *p, const double *pc, double *x0);
 int model_eval(double t, const double *x, const double *u, const double *p, const double *pc,
                const double *m, double *xdot, double *y, double *z, double *w);
+/* xdot and z of model_eval, bit for bit, without computing outputs and locals */
+int model_deriv(double t, const double *x, const double *u, const double *p, const double *pc,
+                const double *m, double *xdot, double *z);
 int model_jvp(double t, const double *x, const double *u, const double *p, const double *pc,
               const double *m, const double *dx, const double *du, double *dxdot, double *dy);
 

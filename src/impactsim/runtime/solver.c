@@ -17,8 +17,8 @@ enum { RHS_OK = 0, RHS_FAIL = 1, RHS_NONFINITE = 2 };
 
 typedef struct {
     double *k[7], *y1, *yt, *r[5], *z0, *z1, *zlo, *zhi, *zt, *ybuf, *wbuf, *xd;
-    /* the last model evaluation (k[0], z0, ybuf, wbuf) was at exactly the instance's time and
-     * state: at the end of a step it is the evaluation an output read would compute */
+    /* the last model evaluation (k[0], z0, ybuf, wbuf) was a full one at exactly the instance's
+     * time and state: at the end of a step it is the evaluation an output read would compute */
     int at_point;
 } Work;
 
@@ -79,10 +79,14 @@ void solver_free(Instance *I)
     I->solver = NULL;
 }
 
-static int rhs(Instance *I, Work *W, double t, const double *x, double *xdot, double *z)
+/* f and z at (t, x); `full` also computes outputs and locals (into ybuf, wbuf), which only the
+ * evaluation at a communication point needs: the stages skip them (model_deriv, same bits) */
+static int rhs(Instance *I, Work *W, double t, const double *x, double *xdot, double *z, int full)
 {
     int i;
-    if (inst_eval_at(I, t, x, xdot, W->ybuf, z, W->wbuf) != ST_OK) return RHS_FAIL;
+    if ((full ? inst_eval_at(I, t, x, xdot, W->ybuf, z, W->wbuf)
+              : inst_deriv_at(I, t, x, xdot, z)) != ST_OK)
+        return RHS_FAIL;
     for (i = 0; i < I->mi->nx; i++)
         if (!isfinite(xdot[i])) return RHS_NONFINITE;
     for (i = 0; i < I->mi->nz; i++)
@@ -112,8 +116,10 @@ static double wrms(const Instance *I, const double *v, const double *ya, const d
 }
 
 /* One Dormand-Prince step from (t, y) with k[0] = f(t, y) given: y1, k[6] = f(t+h, y1), z1 and
- * the scaled error norm. */
-static int rk_step(Instance *I, Work *W, double t, const double *y, double h, double *err)
+ * the scaled error norm; `full_end`: k[6] by a full evaluation (the step ends on the
+ * communication point). */
+static int rk_step(Instance *I, Work *W, double t, const double *y, double h, int full_end,
+                   double *err)
 {
     const int nx = I->mi->nx;
     double **k = W->k, *yt = W->yt;
@@ -121,8 +127,8 @@ static int rk_step(Instance *I, Work *W, double t, const double *y, double h, do
 #define STAGE(c, expr, kout)                                          \
     do {                                                              \
         for (i = 0; i < nx; i++) yt[i] = y[i] + h * (expr);           \
-        if ((rc = rhs(I, W, t + (c) * h, yt, kout, W->zt)) != RHS_OK) \
-            return rc;                                                \
+        if ((rc = rhs(I, W, t + (c) * h, yt, kout, W->zt, 0)) != RHS_OK) \
+            return rc;                                                   \
     } while (0)
     STAGE(C2, A21 * k[0][i], k[1]);
     STAGE(C3, A31 * k[0][i] + A32 * k[1][i], k[2]);
@@ -134,7 +140,7 @@ static int rk_step(Instance *I, Work *W, double t, const double *y, double h, do
     for (i = 0; i < nx; i++)
         W->y1[i] = y[i] + h * (A71 * k[0][i] + A73 * k[2][i] + A74 * k[3][i] + A75 * k[4][i] +
                                A76 * k[5][i]);
-    if ((rc = rhs(I, W, t + h, W->y1, k[6], W->z1)) != RHS_OK) return rc;
+    if ((rc = rhs(I, W, t + h, W->y1, k[6], W->z1, full_end)) != RHS_OK) return rc;
     for (i = 0; i < nx; i++)
         yt[i] = h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] +
                      E7 * k[6][i]);
@@ -195,7 +201,7 @@ static int locate_event(Instance *I, Work *W, double t, double h, double *t_root
         if (tm > tb - 0.5 * ttol) tm = tb - 0.5 * ttol;
         if (!(tm > ta && tm < tb)) tm = 0.5 * (ta + tb);
         dense_eval(I, W, (tm - t) / h, W->yt);
-        if ((rc = rhs(I, W, tm, W->yt, W->xd, W->zt)) != RHS_OK) return rc;
+        if ((rc = rhs(I, W, tm, W->yt, W->xd, W->zt, 0)) != RHS_OK) return rc;
         if (inst_modes_consistent(I, W->zt)) {
             ta = tm;
             memcpy(W->zlo, W->zt, sizeof(double) * (size_t)nz);
@@ -223,7 +229,7 @@ static double initial_step(Instance *I, Work *W, double t, double rtol)
     int i;
     if (nx == 0) return INFINITY;
     for (i = 0; i < nx; i++) W->yt[i] = I->x[i] + h0 * W->k[0][i];
-    if (rhs(I, W, t + h0, W->yt, W->k[1], W->zt) != RHS_OK) return h0 * 1e-3;
+    if (rhs(I, W, t + h0, W->yt, W->k[1], W->zt, 0) != RHS_OK) return h0 * 1e-3;
     for (i = 0; i < nx; i++) W->k[1][i] -= W->k[0][i];
     d2 = wrms(I, W->k[1], I->x, NULL, rtol) / h0;
     h1 = fmax(d1, d2) <= 1e-15 ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / fmax(d1, d2), 0.2);
@@ -247,7 +253,7 @@ static int handle_event(Instance *I, Work *W)
     I->s->valid = 0;
     inst_log(I, ST_OK, "logEvents", "state event at t=%.17g", I->s->time);
     if ((rc = inst_event_iteration(I)) != ST_OK) return rc;
-    rc = rhs(I, W, I->s->time, I->x, W->k[0], W->z0);
+    rc = rhs(I, W, I->s->time, I->x, W->k[0], W->z0, 1);
     W->at_point = rc == RHS_OK;
     return rc == RHS_OK ? ST_OK : fail(I, rc, I->s->time);
 }
@@ -288,7 +294,7 @@ int solver_integrate(Instance *I, double t_end)
          * 4 us output interval take 8.5 evaluations) */
         memcpy(W->k[0], I->xdot, sizeof(double) * (size_t)nx);
         memcpy(W->z0, I->z, sizeof(double) * (size_t)I->mi->nz);
-    } else if ((rc = rhs(I, W, t, I->x, W->k[0], W->z0)) != RHS_OK) {
+    } else if ((rc = rhs(I, W, t, I->x, W->k[0], W->z0, 0)) != RHS_OK) {
         return fail(I, rc, t);
     }
     W->at_point = 0; /* ybuf, wbuf are not (yet) of this point */
@@ -319,7 +325,7 @@ int solver_integrate(Instance *I, double t_end)
             return ST_ERROR;
         }
         W->at_point = 0;
-        rc = rk_step(I, W, t, I->x, h, &err);
+        rc = rk_step(I, W, t, I->x, h, clipped, &err);
         last_rc = rc;
         if (rc == RHS_FAIL) return fail(I, rc, t);
         if (rc == RHS_NONFINITE || !(err <= 1.0)) {
@@ -334,10 +340,9 @@ int solver_integrate(Instance *I, double t_end)
         if (I->mi->nz > 0 && !inst_modes_consistent(I, W->z1)) {
             if ((rc = locate_event(I, W, t, h, &t_ev)) != RHS_OK) return fail(I, rc, t);
             if (t_ev < t + h) {
-                rc = rk_step(I, W, t, I->x, t_ev - t, &err);
+                rc = rk_step(I, W, t, I->x, t_ev - t, 0, &err);
                 if (rc != RHS_OK) return fail(I, rc, t);
-                /* its last evaluation was at t + (t_ev - t), which rounding may put off t_ev */
-                W->at_point = t + (t_ev - t) == t_ev;
+                W->at_point = 0; /* a stage evaluation: no outputs (handle_event makes them) */
             } else {
                 t_ev = clipped ? t_end : t + h;
                 W->at_point = 0; /* the event search evaluated elsewhere since */
@@ -355,7 +360,8 @@ int solver_integrate(Instance *I, double t_end)
             }
             continue;
         }
-        W->at_point = !clipped || t + h == t_end; /* k[6] was evaluated at t + h */
+        /* only the step onto t_end evaluated k[6] fully, at t + h */
+        W->at_point = clipped && t + h == t_end;
         t = clipped ? t_end : t + h;
         memcpy(I->x, W->y1, sizeof(double) * (size_t)nx);
         memcpy(W->k[0], W->k[6], sizeof(double) * (size_t)nx);
