@@ -108,16 +108,27 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def machine_gauge() -> dict[str, object]:
-    """What the run times were taken on: the CPU, and bench_runtime's gauge (0.5 s of the bar
-    rig recorded, best of three; runtime.json holds the same figure), measured when the JSON is
-    written. Machines of the same kind have differed by 4x in it."""
+    """What the run times were taken on: the CPU, bench_runtime's gauge (0.5 s of the bar rig
+    recorded, best of three; runtime.json holds the same figure) and a gauge no change of the
+    project moves (a plain Python loop, best of three), measured when the JSON is written.
+    Machines of the same kind have differed by 4x in them; the FMUs got 1.4-1.7x faster in
+    commit 2bb2a7c, which moved the first gauge but not the second."""
     from bench_runtime import RECORDED, recorded
+
+    def python_loop() -> float:
+        best = float("inf")
+        for _ in range(3):
+            t0 = time.perf_counter()
+            sum(i * i for i in range(10**7))
+            best = min(best, time.perf_counter() - t0)
+        return best
 
     cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
                 if line.startswith("model name")), "") if Path("/proc/cpuinfo").is_file() else ""
     fmu = HERE.parent / "fmus" / "HammerOnBar.fmu"
     return {"cpu": cpu, "cpus": os.cpu_count(),
-            "HammerOnBar_recorded_0_5s_s": recorded(fmu, RECORDED["HammerOnBar"]) if fmu.is_file() else None}
+            "HammerOnBar_recorded_0_5s_s": recorded(fmu, RECORDED["HammerOnBar"]) if fmu.is_file() else None,
+            "python_loop_1e7_s": python_loop()}
 
 
 if __name__ == "__main__":
