@@ -142,49 +142,62 @@ def _cycle_table(seg: Segmentation, hf: np.ndarray) -> pd.DataFrame:
     thr = seg.signals.get("thread_torque_Nm")
     pre = seg.signals.get("preload_N")
     rows = []
-    by_cycle = {(int(k), s): g for (k, s), g in iv.groupby(["cycle", "state"])}
-    empty = iv.iloc[:0]
+    # numpy columns and span arrays, not pandas rows: a diagnosis builds this table for every
+    # simulated bundle, and row access made it a tenth of a bundle's evaluation
+    grouped: dict[tuple[int, str], tuple[list[float], list[float]]] = {}
+    for k, s, a, b in zip(iv.cycle.to_numpy(), iv.state.to_numpy(), iv.t0.to_numpy(), iv.t1.to_numpy()):
+        ends = grouped.setdefault((int(k), str(s)), ([], []))  # in row order, as groupby
+        ends[0].append(a)
+        ends[1].append(b)
+    spans = {key: (np.array(a0), np.array(a1)) for key, (a0, a1) in grouped.items()}
     weak_count = imp[imp.kind == "weak"].groupby("cycle").size().to_dict()
-    for _, r in imp[imp.kind == "main"].iterrows():
-        k = int(r.cycle)
-        row: dict[str, float] = {"cycle": k, "t_peak": r.t_peak, "peak_torque": r.peak,
-                                 "pulse_duration": r.width, "rise_time": r.rise_time, "impulse": r.impulse}
-        w = seg.window(r.lobe_start, r.lobe_end)
+    main = imp[imp.kind == "main"]
+    col = {name: main[name].to_numpy() for name in main.columns}
+    nan = np.full(len(main), np.nan)
+    for i in range(len(main)):
+        k = int(col["cycle"][i])
+        lobe_start, lobe_end = col["lobe_start"][i], col["lobe_end"][i]
+        peak, impulse = col["peak"][i], col["impulse"][i]
+        row: dict[str, float] = {"cycle": k, "t_peak": col["t_peak"][i], "peak_torque": peak,
+                                 "pulse_duration": col["width"][i], "rise_time": col["rise_time"][i],
+                                 "impulse": impulse}
+        w = seg.window(lobe_start, lobe_end)
         row["hf_energy_3c"] = _energy(t[w], hf[w])
-        s4 = by_cycle.get((k, "4"), empty)
-        if len(s4):
-            w4 = seg.window(float(s4.t0.iloc[0]), float(s4.t1.iloc[0]))
+        s4 = spans.get((k, "4"))
+        if s4 is not None and len(s4[0]):
+            w4 = seg.window(float(s4[0][0]), float(s4[1][0]))
             seg4 = y[w4]
             row["abatement_rms"] = float(np.sqrt(np.mean(seg4 ** 2))) if seg4.size else np.nan
             row["undershoot"] = float(seg4.min()) if seg4.size else np.nan
             row["hf_energy_4"] = _energy(t[w4], hf[w4])
-            wa = seg.window(r.lobe_start, float(s4.t1.iloc[0]))
+            wa = seg.window(lobe_start, float(s4[1][0]))
             e = np.concatenate([[0.0], np.cumsum(0.5 * (y[wa][1:] ** 2 + y[wa][:-1] ** 2) * np.diff(t[wa]))])
-            row["decay_time"] = (float(np.interp(0.95 * e[-1], e, t[wa]) - r.lobe_start)
+            row["decay_time"] = (float(np.interp(0.95 * e[-1], e, t[wa]) - lobe_start)
                                  if e[-1] > 0 else np.nan)
-        s5 = by_cycle.get((k, "5"), empty)
-        if len(s5):
-            vals = np.concatenate([y[seg.window(a, b)] for a, b in zip(s5.t0, s5.t1)])
+        s5 = spans.get((k, "5"))
+        if s5 is not None and len(s5[0]):
+            vals = np.concatenate([y[seg.window(a, b)] for a, b in zip(*s5)])
             row["quiet_rms"] = float(np.sqrt(np.mean(vals ** 2))) if vals.size else np.nan
             if seg.rig == "bolted_joint" and thr is not None and pre is not None:
                 idx = np.concatenate([np.arange(w.start, w.stop) for w in
-                                      (seg.window(a, b) for a, b in zip(s5.t0, s5.t1))])
+                                      (seg.window(a, b) for a, b in zip(*s5))])
                 if idx.size >= STATIC_MIN_SAMPLES:
                     row["static_thread"] = float(np.median(thr[idx]))
                     row["static_preload"] = float(np.median(pre[idx]))
         row["weak_per_cycle"] = float(weak_count.get(k, 0))
         if seg.rig == "bolted_joint":
-            row["preload_before"] = r.get("preload_before", np.nan)
-            row["preload_gain"] = r.get("preload_after", np.nan) - r.get("preload_before", np.nan)
-            row["gain_per_impulse"] = row["preload_gain"] / r.impulse if r.impulse > 0 else np.nan
+            before, after = col.get("preload_before", nan)[i], col.get("preload_after", nan)[i]
+            row["preload_before"] = before
+            row["preload_gain"] = after - before
+            row["gain_per_impulse"] = row["preload_gain"] / impulse if impulse > 0 else np.nan
             if thr is not None:
-                tp = r.get("thread_peak", np.nan)
+                tp = col.get("thread_peak", nan)[i]
                 row["thread_peak"] = tp
-                row["thread_ratio"] = tp / r.peak
-                wt = seg.window(r.lobe_start - 0.5e-3, r.lobe_end + 0.5e-3)
+                row["thread_ratio"] = tp / peak
+                wt = seg.window(lobe_start - 0.5e-3, lobe_end + 0.5e-3)
                 above = np.flatnonzero(thr[wt] >= 0.5 * tp)
-                row["thread_rise_time"] = float(t[wt][above[0]] - r.lobe_start) if above.size else np.nan
-                ww = seg.window(r.lobe_start - 0.1e-3, r.lobe_end + THREAD_TAIL_S)
+                row["thread_rise_time"] = float(t[wt][above[0]] - lobe_start) if above.size else np.nan
+                ww = seg.window(lobe_start - 0.1e-3, lobe_end + THREAD_TAIL_S)
                 row["thread_width"] = float(np.trapezoid(thr[ww], t[ww]) / tp) if tp > 0 else np.nan
         rows.append(row)
     c = pd.DataFrame(rows)

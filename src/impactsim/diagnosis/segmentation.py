@@ -121,18 +121,18 @@ def segment(t: np.ndarray, signals: dict[str, np.ndarray], rig: str) -> Segmenta
     p = p.reset_index(drop=True)
 
     rows = []
-    starts = p.lobe_start.to_numpy()
-    for i, r in p.iterrows():
-        rows.append((r.lobe_start, r.lobe_end, r.state, r.cycle))
+    starts, ends = p.lobe_start.to_numpy(), p.lobe_end.to_numpy()
+    for i, (state, kind, cycle) in enumerate(zip(p.state, p.kind, p.cycle)):
+        rows.append((starts[i], ends[i], state, cycle))
         nxt = starts[i + 1] if i + 1 < len(p) else t[-1]
-        if r.kind == "main":
-            t4 = min(r.lobe_end + ABATEMENT_S, nxt)
-            rows.append((r.lobe_end, t4, "4", r.cycle))
+        if kind == "main":
+            t4 = min(ends[i] + ABATEMENT_S, nxt)
+            rows.append((ends[i], t4, "4", cycle))
             rest_from = t4
         else:
-            rest_from = r.lobe_end
-        if nxt > rest_from and r.cycle >= 0:
-            rows.append((rest_from, nxt, "5", r.cycle))
+            rest_from = ends[i]
+        if nxt > rest_from and cycle >= 0:
+            rows.append((rest_from, nxt, "5", cycle))
     if main_idx.size:
         rows.insert(0, (float(t[0]), float(p.lobe_start.iloc[0]), "run-down", -1))
     iv = pd.DataFrame(rows, columns=["t0", "t1", "state", "cycle"])
