@@ -50,8 +50,10 @@ def _call(fname: str, f: ca.Function, args: list[str], results: list[str]) -> st
 # stay the same over thousands of evaluations: the per-pass scatter terms (sin, exp of constants
 # of a hammer pass) and the contact laws' powers while a contact is open (pow(0, n)). A hit
 # returns the very value the call would, so results are bit for bit those without the memo;
-# arguments are compared as bit patterns (sin(-0.0) is -0.0, and a NaN never matches itself).
-MEMOIZED = ("sin", "cos", "exp", "tanh", "pow")
+# arguments are compared as bit patterns (sin(-0.0) is -0.0 while -0.0 == 0.0; a NaN argument
+# returns the NaN the call gave).
+UNARY = ("sin", "cos", "exp", "tanh")
+MEMOIZED = (*UNARY, "pow")
 _CALL = re.compile(r"(?<![\w.])(" + "|".join(MEMOIZED) + r")\(")
 _MEMO_PRELUDE = """
 /* impactsim: call-site memo of transcendental functions (compiler/codegen.py, MEMOIZED) */
@@ -72,16 +74,13 @@ static inline unsigned long long imp_bits(double x) {
     imp_memo_t *c = &imp_memo[i]; unsigned long long k = imp_bits(x); \\
     if (c->ok && c->a == k) return c->v; \\
     c->a = k; c->ok = 1; return c->v = f(x); }
-IMP_MEMO1(sin) IMP_MEMO1(cos) IMP_MEMO1(exp) IMP_MEMO1(tanh)
+%(unary)s
 static inline double imp_pow(int i, double x, double y) {
   imp_memo_t *c = &imp_memo[i]; unsigned long long k = imp_bits(x), l = imp_bits(y);
   if (c->ok && c->a == k && c->b == l) return c->v;
   c->a = k; c->b = l; c->ok = 1; return c->v = pow(x, y); }
 #else
-#define imp_sin(i, x) sin(x)
-#define imp_cos(i, x) cos(x)
-#define imp_exp(i, x) exp(x)
-#define imp_tanh(i, x) tanh(x)
+%(plain)s
 #define imp_pow(i, x, y) pow(x, y)
 #endif
 """
@@ -104,7 +103,9 @@ def memoize_calls(c_text: str) -> str:
     text = "".join(lines)
     if head not in text:
         raise ValueError("CasADi's generated code no longer includes <math.h> where expected")
-    return text.replace(head, head + _MEMO_PRELUDE % {"n": sites}, 1)
+    prelude = _MEMO_PRELUDE % {"n": sites, "unary": " ".join(f"IMP_MEMO1({f})" for f in UNARY),
+                               "plain": "\n".join(f"#define imp_{f}(i, x) {f}(x)" for f in UNARY)}
+    return text.replace(head, head + prelude, 1)
 
 
 def generate_c(ode: Ode, identifier: str, token: str) -> dict[str, str]:

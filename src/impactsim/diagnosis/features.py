@@ -164,7 +164,7 @@ def _cycle_table(seg: Segmentation, hf: np.ndarray) -> pd.DataFrame:
         w = seg.window(lobe_start, lobe_end)
         row["hf_energy_3c"] = _energy(t[w], hf[w])
         s4 = spans.get((k, "4"))
-        if s4 is not None and len(s4[0]):
+        if s4 is not None:  # a span exists only where a row put one
             w4 = seg.window(float(s4[0][0]), float(s4[1][0]))
             seg4 = y[w4]
             row["abatement_rms"] = float(np.sqrt(np.mean(seg4 ** 2))) if seg4.size else np.nan
@@ -175,7 +175,7 @@ def _cycle_table(seg: Segmentation, hf: np.ndarray) -> pd.DataFrame:
             row["decay_time"] = (float(np.interp(0.95 * e[-1], e, t[wa]) - lobe_start)
                                  if e[-1] > 0 else np.nan)
         s5 = spans.get((k, "5"))
-        if s5 is not None and len(s5[0]):
+        if s5 is not None:
             vals = np.concatenate([y[seg.window(a, b)] for a, b in zip(*s5)])
             row["quiet_rms"] = float(np.sqrt(np.mean(vals ** 2))) if vals.size else np.nan
             if seg.rig == "bolted_joint" and thr is not None and pre is not None:

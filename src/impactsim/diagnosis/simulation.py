@@ -20,13 +20,6 @@ REPO = Path(__file__).resolve().parents[3]
 # with tighter runs in units of the diagnosis' sigma (README)
 RTOL = 1e-8
 
-
-def rtol_error(rtol: float) -> str | None:
-    """What is wrong with a --rtol (None: nothing), for every command that takes it; the FMU
-    would refuse it only at the first run, as a failed simulation."""
-    if not 0.0 < rtol < 1.0:
-        return f"--rtol {rtol}: expected a relative tolerance in (0, 1), e.g. 1e-9"
-    return None
 SPEED_RPM = {"slow": 10000.0, "medium": 12000.0, "fast": 16000.0}
 RIG_FMU = {"hopkinson_bar": "HammerOnBar.fmu", "bolted_joint": "HammerOnBoltedJoint.fmu"}
 # bundle column -> FMU output. Bolted joint: the spec's torque is "at the socket / bolt head";
@@ -35,6 +28,14 @@ RIG_FMU = {"hopkinson_bar": "HammerOnBar.fmu", "bolted_joint": "HammerOnBoltedJo
 RIG_OUTPUTS = {"hopkinson_bar": {"torque_Nm": "measured_torque"},
                "bolted_joint": {"torque_Nm": "socket_tau", "preload_N": "preload",
                                 "thread_torque_Nm": "thread_torque"}}
+
+
+def rtol_error(rtol: float) -> str | None:
+    """What is wrong with a --rtol (None: nothing), for every command that takes it; the FMU
+    would refuse it only at the first run, as a failed simulation."""
+    if not 0.0 < rtol < 1.0:
+        return f"--rtol {rtol}: expected a relative tolerance in (0, 1), e.g. 1e-9"
+    return None
 
 
 def fmu_defaults(rig: str, fmu_dir: Path | None = None) -> dict[str, float]:
