@@ -7,7 +7,7 @@ SPEED  ?= medium
 JOINT  ?= bolted
 JOBS   ?= 2
 
-.PHONY: venv fmus test lint bench bench-diagnosis bench-scatter bench-tolerance clean simulate validate diagnose
+.PHONY: venv fmus test lint bench bench-diagnosis bench-scatter bench-at-truth bench-tolerance clean simulate validate diagnose
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -34,6 +34,13 @@ bench: fmus
 # the diagnosis benchmark: every effect + control through the whole pipeline (long)
 bench-diagnosis: fmus
 	$(BIN)/python benchmarks/bench_diagnosis.py
+
+# a bench-diagnosis work folder's cases again, each true effect pinned at its true parameters:
+# a search miss or the significance rule's power (WORK=results/bench_diagnosis TRUTHS=a,b)
+WORK ?= results/bench_diagnosis
+bench-at-truth: fmus
+	$(BIN)/python benchmarks/bench_at_truth.py --work $(WORK) $(if $(TRUTHS),--truths $(TRUTHS)) \
+		--out $(WORK)/at_truth.json
 
 # the diagnosis' standard errors against 40 independent records of the same tool (minutes);
 # CASES="dir ..." places those cases' bundles among the records
