@@ -67,6 +67,26 @@ def test_grid_search_refines_a_square_root_scale_in_the_value() -> None:
     assert abs(x1[0] - 0.4) > 2 * abs(x2[0] - 0.4)
 
 
+def test_golden_step_of_a_square_root_scale_goes_to_the_larger_side_in_the_value() -> None:
+    """The fourth benchmark set's clearance: value = u², best grid point u = 0.25 between 0 and
+    0.5, the parabola's vertex next to it (a cliff at u = 0.5), the minimum at u ~ 0.38 (value
+    0.15, a third of the way into the upper side in the value). The golden step must go there,
+    not down into [0, 0.0625]: even in u, that side is 1/3 of the upper one in the value."""
+    seen = []
+
+    def f(x: np.ndarray) -> float:
+        v = x[0] ** 2
+        seen.append(float(x[0]))
+        # through that case's chi²/N at b = 0, 0.00625, 0.025 (in u² of its range): 2.82, 2.24,
+        # 13.57; the vertex at u 0.22, within a tenth of the bracket of the best; and a valley
+        return float(2.82 - 26.7 * v + 278.8 * v * v - (3.0 if 0.1 < v < 0.2 else 0.0))
+
+    x, v, n = grid_search(f, [0.2], 6, power=[2.0])
+    assert seen[:5] == pytest.approx([0, 0.25, 0.5, 0.75, 1.0])
+    assert seen[5] ** 2 == pytest.approx(0.0625 + 0.382 * (0.25 - 0.0625), rel=1e-4)
+    assert 0.1 < x[0] ** 2 < 0.2 and v < f(np.array([0.25]))
+
+
 def test_grid_search_probes_a_held_coordinate_close_by() -> None:
     """A second, not gridded coordinate (a base parameter at the control's optimum 0.5) is probed
     NEAR either side, not a quarter range: a quarter range away the chi² is 100x worse."""

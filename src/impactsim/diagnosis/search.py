@@ -178,8 +178,13 @@ class _Search:
             x_new = 0.5 * (u[j] + u[min(nb, key=lambda k: v[k])])
         if abs(x_new - b) < 0.1 * (c - a) and c - a > TOL:
             # a vertex next to the best point of a lopsided bracket only creeps (a sharply
-            # curved objective): a golden-section step into the larger side instead
-            x_new = b + 0.382 * (c - b) if c - b > b - a else b - 0.382 * (b - a)
+            # curved objective): a golden-section step into the larger side instead, in the
+            # value, as the parabola. In u, the square-root grid's [0, 0.25, 0.5] is even and
+            # the tie went down, to a value 1/16 of the upper side's: the fourth benchmark
+            # set's clearance fit stepped from b = 0.00625 to 0.0024 (chi²/N 2.24 -> 9.46),
+            # where 0.0134 has 1.41 (truth 0.0150)
+            t_new = tb + 0.382 * (tc - tb) if tc - tb > tb - ta else tb - 0.382 * (tb - ta)
+            x_new = t_new ** (1 / pw)
         if np.min(np.abs(u - x_new)) < 1e-4 or c - a <= TOL:
             return False
         x = self.best.copy()
