@@ -180,7 +180,7 @@ class _Search:
             # a vertex next to the best point of a lopsided bracket only creeps (a sharply
             # curved objective): a golden-section step into the larger side instead, in the
             # value, as the parabola. In u, the square-root grid's [0, 0.25, 0.5] is even and
-            # the tie went down, to a value 1/16 of the upper side's: the fourth benchmark
+            # the tie went down, into the side 1/3 as large in the value: the fourth benchmark
             # set's clearance fit stepped from b = 0.00625 to 0.0024 (chi²/N 2.24 -> 9.46),
             # where 0.0134 has 1.41 (truth 0.0150)
             t_new = tb + 0.382 * (tc - tb) if tc - tb > tb - ta else tb - 0.382 * (tb - ta)
