@@ -24,14 +24,13 @@ import time
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import replace
-from functools import partial
 from pathlib import Path
 
+from bench_diagnosis import diagnose_case
+
 from impactsim.atomic import write_text
-from impactsim.diagnosis.base_calibration import BaseCalibrator
 from impactsim.diagnosis.effects import EFFECTS
 from impactsim.diagnosis.replicates import options_error
-from impactsim.diagnosis.run import default_simulator, diagnose
 
 PIN_WIDTH = 1e-6
 KEYS = ("reduction", "delta_chi2", "delta_chi2_signature", "delta_chi2_lower", "delta_chi2_threshold",
@@ -96,10 +95,9 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         if not (out / "diagnosis.json").exists():
             with pinned(truth, answer["parameters"]):
-                diagnose(case, out, effects=[truth], max_evaluations=a.max_evaluations, n_boot=a.boot,
-                         calibrator=BaseCalibrator(max_nfev=a.calibration_evaluations),
-                         simulator_factory=partial(default_simulator, jaw_scatter=a.jaw_scatter,
-                                                           replicates=a.replicates))
+                diagnose_case(case, out, [truth], max_evaluations=a.max_evaluations, boot=a.boot,
+                              calibration_evaluations=a.calibration_evaluations,
+                              jaw_scatter=a.jaw_scatter, replicates=a.replicates)
         at = json.loads((out / "diagnosis.json").read_text())
         rows.append({"truth": truth, "true_parameters": answer["parameters"],
                      "blind": row_of(json.loads(blind.read_text()), truth),

@@ -70,11 +70,9 @@ def main(argv: list[str] | None = None) -> int:
         t_gen = time.perf_counter() - t0
         timing = out / "bench_timing.json"
         if not (out / "diagnosis.json").exists():
-            cal = None if a.no_calibrate else BaseCalibrator(max_nfev=a.calibration_evaluations)
-            diagnose(case, out, effects=cands, max_evaluations=a.max_evaluations, n_boot=a.boot,
-                     calibrator=cal, simulator_factory=partial(
-                         default_simulator, jaw_scatter=a.jaw_scatter, replicates=a.replicates,
-                         rtol=a.rtol))
+            diagnose_case(case, out, cands, max_evaluations=a.max_evaluations, boot=a.boot,
+                          calibration_evaluations=None if a.no_calibrate else a.calibration_evaluations,
+                          jaw_scatter=a.jaw_scatter, replicates=a.replicates, rtol=a.rtol)
             t_diag = time.perf_counter() - t0 - t_gen
             write_text(timing, json.dumps({"diagnose_s": t_diag}))
         else:  # resumed: the time of the run that made it, if it was recorded
@@ -105,6 +103,18 @@ def main(argv: list[str] | None = None) -> int:
     os.replace(tmp, a.out)
     print(f"{result['correct']}/{result['n']} correct; wrote {a.out}")
     return 0
+
+
+def diagnose_case(case: Path, out: Path, effects: list[str], *, max_evaluations: int, boot: int,
+                  calibration_evaluations: int | None, jaw_scatter: float = 0.0, replicates: int = 1,
+                  rtol: float = RTOL) -> None:
+    """One benchmark diagnosis with the benchmark's options (`calibration_evaluations` None: no
+    base calibration); bench_at_truth.py runs its pinned cases through this too, so that they
+    differ from the blind run in the pinned candidate only."""
+    cal = None if calibration_evaluations is None else BaseCalibrator(max_nfev=calibration_evaluations)
+    diagnose(case, out, effects=effects, max_evaluations=max_evaluations, n_boot=boot, calibrator=cal,
+             simulator_factory=partial(default_simulator, jaw_scatter=jaw_scatter, replicates=replicates,
+                                       rtol=rtol))
 
 
 def machine_gauge() -> dict[str, object]:
