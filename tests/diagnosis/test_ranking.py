@@ -159,3 +159,43 @@ def test_significant_candidates_are_ranked_over_the_whole_holdout(sides, monkeyp
     assert t.loc["B", "delta_chi2_signature"] > t.loc["A", "delta_chi2_signature"]
     assert t.loc["A", "delta_chi2"] > t.loc["B", "delta_chi2"]
     assert r.verdict == "A" and list(r.table.effect) == ["A", "B"]
+
+
+def test_a_tie_on_the_holdout_goes_to_the_candidate_the_fitting_bundles_support(sides, monkeypatch) -> None:
+    """`A` and `B` predict the holdout bundles alike (two realisations of the measured sag), B a
+    little better by chance, so the holdout alone puts B first and A within its margin. On the
+    diagnose bundle B has constant peaks, its sag trend wrong, A the measured one: the verdict
+    goes to A, and B, now second, stays flagged as within the margin."""
+    from impactsim.diagnosis import effects
+
+    rows = frozenset({("3c", "peak_torque"), ("cycle", "peak_trend")})
+    monkeypatch.setitem(effects.SIGNATURE_ROWS, "A", rows)
+    monkeypatch.setitem(effects.SIGNATURE_ROWS, "B", rows)
+    flat, other = flat_at_the_sagged_mean(), side(0.5, 0.0, 450)
+    a = sides["sag"]
+    b = {"d1": flat["d1"], "h1": other["h1"], "h2": other["h2"]}
+    r = rank_candidates(sides["meas_sag"], sides["base"], {"A": a, "B": b}, diagnose=["d1"],
+                        holdout=["h1", "h2"], n_boot=200)
+    t = r.table.set_index("effect")
+    assert t.significant.all() and t.loc["B", "delta_chi2"] > t.loc["A", "delta_chi2"]
+    assert r.verdict == "A" and list(r.table.effect) == ["A", "B"]
+    assert t.loc["B", "within_margin"] and not t.loc["A", "within_margin"]
+    assert t.loc["A", "evidence_all_bundles"] < t.loc["B", "evidence_all_bundles"]
+
+
+def test_the_fitting_bundles_do_not_overrule_a_holdout_that_can_choose(sides, monkeypatch) -> None:
+    """`B` fits the diagnose bundle (the measured sag there) but predicts the holdout with constant
+    peaks, clearly worse than `A`: outside the margin the fitting bundles decide nothing."""
+    from impactsim.diagnosis import effects
+
+    rows = frozenset({("3c", "peak_torque"), ("cycle", "peak_trend")})
+    monkeypatch.setitem(effects.SIGNATURE_ROWS, "A", rows)
+    monkeypatch.setitem(effects.SIGNATURE_ROWS, "B", rows)
+    flat = flat_at_the_sagged_mean()
+    a = {"d1": flat["d1"], "h1": sides["sag"]["h1"], "h2": sides["sag"]["h2"]}
+    b = {"d1": sides["sag"]["d1"], "h1": flat["h1"], "h2": flat["h2"]}
+    r = rank_candidates(sides["meas_sag"], sides["base"], {"B": b, "A": a}, diagnose=["d1"],
+                        holdout=["h1", "h2"], n_boot=200)
+    t = r.table.set_index("effect")
+    assert r.verdict == "A" and not t.loc["B", "within_margin"]
+    assert t.evidence_all_bundles.isna().all()

@@ -37,7 +37,10 @@ holdout gap reduction), then the others by credited delta chi²; the verdict is 
 candidate if it is significant, else `none`. A runner-up is *within the margin* of
 the best if the lower `alpha` quantile of the paired bootstrap difference of their chi² over
 the holdout rows of both signatures together is <= 0 (`_margin`: both on the same rows); the
-report flags such ambiguity. The reported gaps are the excess gap G of
+report flags such ambiguity. Among the best and the significant runners-up within its margin the
+holdout cannot choose, so the verdict goes to the one with the lowest chi² + 2k over every bundle
+on the rows of all their signatures (`_evidence`, k its fitted parameters): the fitting bundles
+hold the evidence the holdout lacks. The reported gaps are the excess gap G of
 stats.py over all rows and reduction = 1 - G_after / G_before.
 """
 
@@ -161,13 +164,50 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
     table["_order"] = np.where(table.significant, table.delta_chi2, table.delta_chi2_signature)
     table = table.sort_values(["significant", "_order"], ascending=[False, False],
                               na_position="last").drop(columns="_order").reset_index(drop=True)
-    best = table.effect.iloc[0]
-    # ambiguity is about the verdict: with none significant there is no best to be close to
-    table["within_margin"] = [bool(n != best and bool(table.significant.iloc[0])
-                                   and _margin(measured, tables[best], tables[n], best, n, reps, holdout,
-                                               alpha) <= 0) for n in table.effect]
-    verdict = str(best) if bool(table.significant.iloc[0]) else "none"
+
+    def close_to(best: str) -> list[bool]:
+        # ambiguity is about the verdict: with none significant there is no best to be close to
+        return [bool(n != best and bool(table.significant.iloc[0])
+                     and _margin(measured, tables[best], tables[n], best, n, reps, holdout, alpha) <= 0)
+                for n in table.effect]
+
+    best = str(table.effect.iloc[0])
+    table["within_margin"] = close_to(best)
+    tied = [best] + [n for n, s, w in zip(table.effect, table.significant, table.within_margin) if s and w]
+    table["evidence_all_bundles"] = np.nan
+    if len(tied) > 1:
+        evidence = _evidence(tables, tied, parameters or {})
+        table["evidence_all_bundles"] = [evidence.get(n, np.nan) for n in table.effect]
+        winner = min(tied, key=lambda n: (evidence[n], tied.index(n)))
+        if winner != best:
+            first = table.effect == winner
+            table = pd.concat([table[first], table[~first]]).reset_index(drop=True)
+            best = winner
+            table["within_margin"] = close_to(best)
+    verdict = best if bool(table.significant.iloc[0]) else "none"
     return Ranking(table, verdict, rule, boot)
+
+
+def _evidence(tables: Mapping[str, pd.DataFrame], tied: Sequence[str],
+              parameters: Mapping[str, Mapping[str, float]]) -> dict[str, float]:
+    """chi² + 2 k (Akaike) of each tied candidate over every bundle (calibrate, diagnose and
+    holdout), on the rows of all their signatures together that are finite for each of them; k is
+    the number of its fitted parameters. Why: the holdout cannot tell them apart (within the
+    margin), and the fitting bundles then carry the evidence the holdout lacks. Both were fitted
+    there with the same freedom, so there the better one explains its own rows better. On the
+    fourth benchmark set's TFP case the holdout put a Stribeck fit ahead (chi² 14.3 against 20.8
+    on these rows) while on the diagnose bundles the Stribeck fit left 30.8 and TFP 6.4."""
+    rows = frozenset().union(*(SIGNATURE_ROWS.get(n, frozenset()) for n in tied))
+    key = ["bundle", "state", "feature"]
+    z = None
+    for n in tied:
+        t = tables[n]
+        t = t[[(s, f) in rows for s, f in zip(t.state, t.feature)]][key + ["z_se"]]
+        t = t.rename(columns={"z_se": n})
+        z = t if z is None else z.merge(t, on=key)
+    z = z[np.isfinite(z[list(tied)].astype(float)).all(axis=1)]
+    return {n: float(np.sum(z[n].to_numpy(dtype=float) ** 2)) + 2.0 * len(parameters.get(n, {}))
+            for n in tied}
 
 
 def _margin(measured: Mapping[str, Features], t_best: pd.DataFrame, t_other: pd.DataFrame, best: str,
@@ -201,4 +241,7 @@ RULE = ("credited delta chi² = chi²_before - chi²_after over the holdout rows
         "significant candidates ranked by delta chi² over all holdout rows, the others after them by "
         "credited delta chi²; the verdict is the best significant one, else none; "
         "a runner-up is within the margin of the best if the {alpha:.0%} quantile of the paired "
-        "difference of their chi² over the holdout rows of both signatures together is <= 0")
+        "difference of their chi² over the holdout rows of both signatures together is <= 0; among "
+        "the best and the significant runners-up within its margin the verdict goes to the lowest "
+        "chi² + 2 k (k fitted parameters) over every bundle (calibrate, diagnose, holdout) on the rows "
+        "of all their signatures together (evidence_all_bundles)")

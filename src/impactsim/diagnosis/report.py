@@ -22,7 +22,7 @@ SETS = ("calibrate", "diagnose", "holdout")
 RANK_EXTRA = ("chi2_holdout_before", "chi2_holdout_after", "n_rows_holdout", "delta_chi2", "n_rows_signature",
               "chi2_signature_before", "delta_chi2_signature", "delta_chi2_lower", "delta_chi2_threshold",
               "chi2_critical", "delta_chi2_signature_vs_recalibrated", "delta_chi2_lower_vs_recalibrated",
-              "significant", "within_margin")
+              "significant", "within_margin", "evidence_all_bundles")
 GAP_DEFINITION = (
     "gap of a bundle set = sqrt(max(chi²/N - 1, 0)), chi² = sum over its N (bundle, state, feature) "
     "rows of z_se², z_se = (simulated - measured) / sigma, sigma² = se_measured² + se_base² + "

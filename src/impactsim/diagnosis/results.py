@@ -95,7 +95,8 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
         cols = ["effect", "key_element", "gap_diagnose_before", "gap_diagnose_after", "gap_holdout_before",
                 "gap_holdout_after", "reduction", "chi2_holdout_before", "chi2_holdout_after",
                 "delta_chi2", "delta_chi2_signature", "delta_chi2_lower", "delta_chi2_threshold",
-                "chi2_critical", "delta_chi2_lower_vs_recalibrated", "significant", "within_margin"]
+                "chi2_critical", "delta_chi2_lower_vs_recalibrated", "significant", "within_margin",
+                "evidence_all_bundles"]
         cols = [c for c in cols if c in ranking.columns]
         sig = pd.DataFrame([(n, EFFECTS[n].key_element, SIGNATURES[n],
                              ", ".join(f"{s}/{f}" for s, f in sorted(SIGNATURE_ROWS[n])))

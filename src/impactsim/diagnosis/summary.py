@@ -137,10 +137,18 @@ def which_html(doc: Mapping[str, Any]) -> str:
                 parts.append("<p>On the held-out bundles it closes most of the gap in: " + "; ".join(
                     f"{html.escape(STATE_NAMES.get(r['state'], r['state']))} {html.escape(r['feature'])} "
                     f"({r['gap_before']:.3g} → {r['gap_after']:.3g})" for r in moved) + ".</p>")
-        close = [r["effect"] for r in ranking[1:] if r.get("within_margin")]
-        parts.append("<p>" + (f"Not to be told apart from it by these data: {html.escape(', '.join(close))}."
+        close = [r for r in ranking[1:] if r.get("within_margin")]
+        parts.append("<p>" + (f"Not to be told apart from it on the {hold}: "
+                              f"{html.escape(', '.join(r['effect'] for r in close))}."
                               if close else "No other candidate comes within the significance margin.")
                      + "</p>")
+        tied = [r for r in [best, *close] if r.get("evidence_all_bundles") is not None]
+        if len(tied) > 1:
+            parts.append("<p>Among these the verdict goes to the one that explains every bundle best where "
+                         "their physics shows (χ² + 2 per fitted parameter, on the rows of all their "
+                         "signatures): " + "; ".join(f"{html.escape(r['effect'])} "
+                                                     f"{r['evidence_all_bundles']:.3g}" for r in tied)
+                         + ".</p>")
         return "".join(parts)
     parts = [f"<p>No candidate effect explains a significant part of the gap on the {hold}. "
              f"Closest: <b>{html.escape(best['effect'])}</b> (gap {_gap(best['gap_holdout_before'])} → "
