@@ -36,3 +36,19 @@ def test_per_feature_gaps_and_totals() -> None:
     # totals: the whole set's rows, (9 + 4 + 1) / 3 - 1 before
     assert far["total"]["holdout"]["gap_before"] == pytest.approx(math.sqrt(14 / 3 - 1))
     assert far["total"]["holdout"]["gap_after"] == pytest.approx(math.sqrt(10 / 2 - 1))
+
+
+def test_per_bundle_gaps_show_a_bundle_the_effect_leaves_alone() -> None:
+    """The holdout's total pools h1, which the effect brings within noise, with h2, which it
+    leaves as it was: per bundle the two are told apart."""
+    before = _table([3.0, 1.0, 3.0, 2.0, 2.0])
+    after = _table([1.0, 1.0, 1.0, 1.0, 2.0])
+    far = how_far(before, before, after, {"diagnose": ["d1"], "holdout": ["h1", "h2"]})
+    per = {(r["set"], r["bundle"]): r for r in far["per_bundle"]}
+    assert set(per) == {("diagnose", "d1"), ("holdout", "h1"), ("holdout", "h2")}
+    h1, h2 = per[("holdout", "h1")], per[("holdout", "h2")]
+    assert h1["n_rows"] == 2 and h1["gap_before"] == pytest.approx(math.sqrt(13 / 2 - 1))
+    assert h1["gap_after"] == 0.0
+    assert h2["gap_before"] == h2["gap_after"] == pytest.approx(math.sqrt(3.0))
+    # the total lies between: pooled, the untouched bundle keeps it above 0
+    assert 0.0 < far["total"]["holdout"]["gap_after"] < far["total"]["holdout"]["gap_before"]

@@ -22,13 +22,20 @@ def how_far(base: pd.DataFrame, before: pd.DataFrame, after: pd.DataFrame,
     """`base`, `before`, `after`: localisation tables (localise) of the base model, of the
     ranking's reference and of base + effect; `sets`: bundle names per set. Returns
     {"total": {set: {gap_base, gap_before, gap_after}}, "per_feature": [{set, state, feature,
-    n_rows, gap_base, gap_before, gap_after}, ...]}, per set the features with the largest gap
-    before first; NaN (no finite row) is None."""
-    out: dict[str, Any] = {"total": {}, "per_feature": []}
+    n_rows, gap_base, gap_before, gap_after}, ...], "per_bundle": [{set, bundle, n_rows, gap_base,
+    gap_before, gap_after}, ...]}, per set the features with the largest gap before first; NaN (no
+    finite row) is None. Per bundle, because an effect acts on one rig: the set's total pools a
+    bundle it cannot change (a bolted-joint effect and the slow bar) with the one it can."""
+    out: dict[str, Any] = {"total": {}, "per_feature": [], "per_bundle": []}
     tabs = {"base": base, "before": before, "after": after}
     for s in SETS:
         bundles = list(sets.get(s, ()))
         out["total"][s] = {f"gap_{k}": _num(gap(t, bundles)) for k, t in tabs.items()}
+        for b in bundles:
+            n = int(before[before.bundle == b].z_se.notna().sum())
+            if n:
+                out["per_bundle"].append({"set": s, "bundle": b, "n_rows": n,
+                                          **{f"gap_{k}": _num(gap(t, [b])) for k, t in tabs.items()}})
         rows = []
         keys = before[before.bundle.isin(bundles)][["state", "feature"]].drop_duplicates()
         for state, feature in keys.itertuples(index=False):

@@ -187,11 +187,12 @@ def validate(doc: Mapping[str, Any]) -> None:
         if not isinstance(far, Mapping) or far.get("effect") not in names:
             bad.append("how_far.effect: not a candidate of the ranking")
         else:
-            for i, r in enumerate(far.get("per_feature") or []):
-                for k in ("gap_base", "gap_before", "gap_after"):
-                    v = need(r, k, num, f"how_far.per_feature[{i}]", nullable=True)
-                    if v is not None and v < 0:
-                        bad.append(f"how_far.per_feature[{i}].{k}: negative")
+            for part in ("per_feature", "per_bundle"):
+                for i, r in enumerate(far.get(part) or []):
+                    for k in ("gap_base", "gap_before", "gap_after"):
+                        v = need(r, k, num, f"how_far.{part}[{i}]", nullable=True)
+                        if v is not None and v < 0:
+                            bad.append(f"how_far.{part}[{i}].{k}: negative")
     verdict = need(doc, "verdict", str, "")
     if verdict is not None and verdict != "none":
         if verdict not in EFFECTS:

@@ -137,6 +137,13 @@ def which_html(doc: Mapping[str, Any]) -> str:
                 parts.append("<p>On the held-out bundles it closes most of the gap in: " + "; ".join(
                     f"{html.escape(STATE_NAMES.get(r['state'], r['state']))} {html.escape(r['feature'])} "
                     f"({r['gap_before']:.3g} → {r['gap_after']:.3g})" for r in moved) + ".</p>")
+            per = [r for r in far.get("per_bundle") or [] if r["set"] == "holdout"
+                   and None not in (r["gap_before"], r["gap_after"])]
+            if len(per) > 1:
+                parts.append("<p>Per held-out bundle: " + "; ".join(
+                    f"{html.escape(r['bundle'])} {_gap(r['gap_before'])} → {_gap(r['gap_after'])}"
+                    + (" (unchanged)" if r["gap_before"] == r["gap_after"] > 0 else "") for r in per)
+                    + ".</p>")
         close = [r for r in ranking[1:] if r.get("within_margin")]
         parts.append("<p>" + (f"Not to be told apart from it on the {hold}: "
                               f"{html.escape(', '.join(r['effect'] for r in close))}."
