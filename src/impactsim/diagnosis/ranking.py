@@ -194,7 +194,7 @@ def _evidence(tables: Mapping[str, pd.DataFrame], tied: Sequence[str],
     holdout), on the rows of all their signatures together that are finite for each of them; k is
     the number of its fitted parameters. Why: the holdout cannot tell them apart (within the
     margin), and the fitting bundles then carry the evidence the holdout lacks. Both were fitted
-    there with the same freedom, so there the better one explains its own rows better. On the
+    there, and the penalty levels a difference in their freedom. On the
     fourth benchmark set's TFP case the holdout put a Stribeck fit ahead (chi² 14.3 against 20.8
     on these rows) while on the diagnose bundles the Stribeck fit left 30.8 and TFP 6.4."""
     rows = frozenset().union(*(SIGNATURE_ROWS.get(n, frozenset()) for n in tied))
