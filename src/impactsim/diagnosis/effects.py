@@ -145,4 +145,9 @@ def signature_mask(table: pd.DataFrame, name: str) -> np.ndarray:
     rows = SIGNATURE_ROWS.get(name)
     if rows is None:
         return np.ones(len(table), dtype=bool)
+    return rows_mask(table, rows)
+
+
+def rows_mask(table: pd.DataFrame, rows: frozenset[tuple[str, str]]) -> np.ndarray:
+    """Rows of a localisation table whose (state, feature) is in `rows`."""
     return np.array([(s, f) in rows for s, f in zip(table.state, table.feature)], dtype=bool)

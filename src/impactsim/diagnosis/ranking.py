@@ -54,7 +54,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from .effects import EFFECTS, SIGNATURE_ROWS, signature_mask
+from .effects import EFFECTS, SIGNATURE_ROWS, rows_mask, signature_mask
 from .features import Features
 from .localisation import gap, localise
 from .stats import delta_chi2, measured_replicates, reduction, sigmas
@@ -201,9 +201,7 @@ def _evidence(tables: Mapping[str, pd.DataFrame], tied: Sequence[str],
     key = ["bundle", "state", "feature"]
     z = None
     for n in tied:
-        t = tables[n]
-        t = t[[(s, f) in rows for s, f in zip(t.state, t.feature)]][key + ["z_se"]]
-        t = t.rename(columns={"z_se": n})
+        t = tables[n][rows_mask(tables[n], rows)][key + ["z_se"]].rename(columns={"z_se": n})
         z = t if z is None else z.merge(t, on=key)
     z = z[np.isfinite(z[list(tied)].astype(float)).all(axis=1)]
     return {n: float(np.sum(z[n].to_numpy(dtype=float) ** 2)) + 2.0 * len(parameters.get(n, {}))
@@ -220,7 +218,7 @@ def _margin(measured: Mapping[str, Features], t_best: pd.DataFrame, t_other: pd.
     rows = SIGNATURE_ROWS.get(best, frozenset()) | SIGNATURE_ROWS.get(other, frozenset())
 
     def on(t: pd.DataFrame) -> pd.DataFrame:
-        return t[[(s, f) in rows for s, f in zip(t.state, t.feature)]] if rows else t
+        return t[rows_mask(t, rows)] if rows else t
 
     d = delta_chi2(measured, on(t_other), on(t_best), reps, holdout)
     return float(np.quantile(d["boot"], alpha)) if d["n_rows"] and len(d["boot"]) else np.nan
