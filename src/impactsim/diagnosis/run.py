@@ -200,18 +200,20 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             """max_evaluations counts simulations of all fitting bundles: a fit that simulates
             only some of them (the others are base runs) gets as many more evaluations as that
             saves, e.g. 3x for an effect of the bolted rig alone; and at least max_evaluations
-            per parameter, own or re-fitted base one. With half that per re-fitted one (18 in
-            all for two own and two re-fitted), the first benchmark set's TFP fit stopped at
-            rise 0.094 (truth 0.22), chi²/N 1.38, and Stribeck took its verdict; the same search
-            reaches rise 0.152, chi²/N 0.56 by its 24th evaluation (benchmarks/trace_search.py,
-            benchmarks/README.md). Six for two parameters is a 3-point grid on each and nothing
-            else: the anvil torsion mode, which acts on both
+            per own parameter and half that per re-fitted base one. Six for two parameters is a
+            3-point grid on each and nothing else: the anvil torsion mode, which acts on both
             rigs, stopped on that cross at the grid's k_t and jaw_fraction's bound on both
             benchmark sets; with 12, its re-fitted bolt-head inertia never moved from the
             control's value, which had absorbed part of the mode (0.68 of the truth); with 18
-            it reached 0.81 and the fit's chi²/N went from 20.0 to 14.9 (24 found the same)."""
+            it reached 0.81 and the fit's chi²/N went from 20.0 to 14.9 (24 found the same).
+            Not max_evaluations per re-fitted one as well (tried on the first benchmark set,
+            benchmarks/README.md): its TFP case came right (the fit's rise 0.094 -> 0.152, truth
+            0.22), but every case took 5-37 % longer (the anvil's 652 s, ex_none over 10 min,
+            whose bolted runs are the slow ones) and the anvil fit, better on the fitting
+            bundles, kept less of the holdout (reduction 0.72 -> 0.51, two runners-up within
+            its margin)."""
             return max(1, max_evaluations * len(fit_b) // max(1, len(fit_on)),
-                       max_evaluations * (n_own + n_refit))
+                       max_evaluations * n_own + max_evaluations // 2 * n_refit)
 
         def holdout_run(params: Mapping[str, float], bundles: list[str]
                         ) -> tuple[dict[str, Segmentation], dict[str, Features]]:
