@@ -208,8 +208,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             it reached 0.81 and the fit's chi²/N went from 20.0 to 14.9 (24 found the same).
             Not max_evaluations per re-fitted one as well (tried on the first benchmark set,
             benchmarks/README.md): its TFP case came right (the fit's rise 0.094 -> 0.152, truth
-            0.22), but every case took 5-37 % longer (the anvil's 652 s, ex_none over 10 min,
-            whose bolted runs are the slow ones) and the anvil fit, better on the fitting
+            0.22), but every case took 5-37 % longer (the anvil's 652 s; ex_none 17 min against
+            12.8, its bolted runs are the slow ones) and the anvil fit, better on the fitting
             bundles, kept less of the holdout (reduction 0.72 -> 0.51, two runners-up within
             its margin)."""
             return max(1, max_evaluations * len(fit_b) // max(1, len(fit_on)),
