@@ -26,7 +26,7 @@ from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
-from bench_diagnosis import diagnose_case
+from bench_diagnosis import add_run_options, diagnose_case
 
 from impactsim.atomic import write_text
 from impactsim.diagnosis.effects import EFFECTS
@@ -69,9 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--work", type=Path, required=True, help="a bench_diagnosis.py --work folder")
     p.add_argument("--truths", default=",".join(EFFECTS), help="cases by their true effect")
-    p.add_argument("--max-evaluations", type=int, default=6, help="as the blind run's")
-    p.add_argument("--calibration-evaluations", type=int, default=3, help="as the blind run's")
-    p.add_argument("--boot", type=int, default=200)
+    add_run_options(p)
     p.add_argument("--jaw-scatter", type=float, default=0.0, help="as impactsim diagnose --jaw-scatter")
     p.add_argument("--replicates", type=int, default=1, help="as impactsim diagnose --replicates")
     p.add_argument("--out", type=Path, required=True)

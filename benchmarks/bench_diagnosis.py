@@ -36,8 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--truths", default="none," + ",".join(EFFECTS))
     p.add_argument("--candidates", default=",".join(EFFECTS))
     p.add_argument("--duration-scale", type=float, default=1.0)
-    p.add_argument("--max-evaluations", type=int, default=6)
-    p.add_argument("--boot", type=int, default=200)
+    add_run_options(p)
     p.add_argument("--seed", type=int, default=1000,
                    help="first case seed (the case of truth i gets seed + i): another set of cases, "
                         "to see whether the verdicts hold beyond one draw of the scatter")
@@ -45,7 +44,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--replicates", type=int, default=1, help="as impactsim diagnose --replicates")
     p.add_argument("--rtol", type=float, default=RTOL, help="as impactsim diagnose --rtol")
     p.add_argument("--no-calibrate", action="store_true", help="FMU defaults as the base")
-    p.add_argument("--calibration-evaluations", type=int, default=3)
     p.add_argument("--work", type=Path, default=HERE.parent / "results" / "bench_diagnosis")
     p.add_argument("--out", type=Path, default=HERE / "results" / "diagnosis.json")
     a = p.parse_args(argv)
@@ -103,6 +101,14 @@ def main(argv: list[str] | None = None) -> int:
     os.replace(tmp, a.out)
     print(f"{result['correct']}/{result['n']} correct; wrote {a.out}")
     return 0
+
+
+def add_run_options(p: argparse.ArgumentParser) -> None:
+    """The options of diagnose_case with the benchmark's defaults: bench_at_truth.py and
+    trace_search.py take them from here, so that their runs are the blind run's unless told."""
+    p.add_argument("--max-evaluations", type=int, default=6)
+    p.add_argument("--boot", type=int, default=200)
+    p.add_argument("--calibration-evaluations", type=int, default=3)
 
 
 def diagnose_case(case: Path, out: Path, effects: list[str], *, max_evaluations: int, boot: int,

@@ -15,7 +15,7 @@ import sys
 import threading
 from pathlib import Path
 
-from bench_diagnosis import diagnose_case
+from bench_diagnosis import add_run_options, diagnose_case
 
 import impactsim.diagnosis.fit as fit
 from impactsim.atomic import write_text
@@ -27,9 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("case", type=Path)
     p.add_argument("out", type=Path)
     p.add_argument("effect", choices=sorted(EFFECTS))
-    p.add_argument("--max-evaluations", type=int, default=6)
-    p.add_argument("--boot", type=int, default=200)
-    p.add_argument("--calibration-evaluations", type=int, default=3)
+    add_run_options(p)
     a = p.parse_args(argv)
     if not (a.case / "case.yaml").is_file():
         p.error(f"{a.case}: not a diagnosis case (no case.yaml)")
