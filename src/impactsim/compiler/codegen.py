@@ -112,7 +112,7 @@ def generate_c(ode: Ode, identifier: str, token: str) -> dict[str, str]:
     """Return {file name: C text} for model_funcs.c/.h and model_glue.c."""
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator("model_funcs.c", {"with_header": True, "casadi_int": "int"})
-        for f in (ode.eval, ode.deriv, ode.jvp, ode.calc_params, ode.start):
+        for f in (ode.eval, ode.deriv, ode.jvp, ode.jac, ode.calc_params, ode.start):
             cg.add(f)
         cg.generate(tmp + "/")
         sources = {n: (Path(tmp) / n).read_text() for n in ("model_funcs.c", "model_funcs.h")}
@@ -158,6 +158,10 @@ def generate_c(ode: Ode, identifier: str, token: str) -> dict[str, str]:
         "              double *dxdot, double *dy) {\n",
         _call("mdl_jvp", ode.jvp, ["&t", "x", "u", "p", "pc", "m", "dx", "du"],
               ["dxdot", "dy"]),
+        "}\n\n",
+        "int model_jac(double t, const double *x, const double *u, const double *p,\n"
+        "              const double *pc, const double *m, double *fx, double *ft) {\n",
+        _call("mdl_jac", ode.jac, ["&t", "x", "u", "p", "pc", "m"], ["fx", "ft"]),
         "}\n",
     ]
     sources["model_glue.c"] = "".join(glue)

@@ -32,6 +32,7 @@ class Ode:
     eval: ca.Function  # (t, x, u, p, pc, m) -> (xdot, y, z, w)
     deriv: ca.Function  # (t, x, u, p, pc, m) -> (xdot, z): eval without outputs and locals
     jvp: ca.Function  # (t, x, u, p, pc, m, dx, du) -> (dxdot, dy)
+    jac: ca.Function  # (t, x, u, p, pc, m) -> (fx dense [nx x nx] column-major, ft [nx])
     calc_params: ca.Function  # (p) -> pc
     start: ca.Function  # (t, p, pc) -> x0
     n_blocks: int
@@ -118,6 +119,11 @@ def to_ode(dae: Dae) -> Ode:
     jvp = ca.Function("mdl_jvp", a + [dx, du],
                       [ca.jtimes(outs[0], xu, seed), ca.jtimes(outs[1], xu, seed)],
                       names_in + ["dx", "du"], ["dxdot", "dy"])
+    # the stiff solver's Jacobian at frozen modes: dense, as its LU works on it in place; the
+    # time column is the explicit time dependence a Rosenbrock stage needs
+    jac = ca.Function("mdl_jac", a, [ca.densify(ca.jacobian(outs[0], a[1])),
+                                     ca.densify(ca.jacobian(outs[0], a[0]))],
+                      names_in, ["fx", "ft"], opts)
     sparsity = ca.jacobian(ca.vertcat(outs[0], outs[1]), xu).sparsity()
     dependencies: list[list[int]] = [[] for _ in range(sparsity.size1())]
     for r, c in zip(*sparsity.get_triplet()):
@@ -130,7 +136,7 @@ def to_ode(dae: Dae) -> Ode:
     start = ca.Function("mdl_start", [t, _vec(p), _vec(pc)], [_vec(starts)],
                         ["t", "p", "pc"], ["x0"])
     return Ode(dae, state_names, x, [f"der({n})" for n in state_names], outputs, locals_, f, deriv,
-               jvp, calc, start, len(blocks), n_nonlinear, n_aliases, dependencies)
+               jvp, jac, calc, start, len(blocks), n_nonlinear, n_aliases, dependencies)
 
 
 def _check_state_select(dae: Dae, st: Structure, state_idx: list[int]) -> None:

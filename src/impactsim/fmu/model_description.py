@@ -30,8 +30,11 @@ def runtime_variables(model: CompiledModel) -> list[Variable]:
                  description="relative tolerance of the Co-Simulation solver (atol = rtol*nominal)"),
         Variable("solver.max_step", "parameter", first + 1, start=0.0, unit="s",
                  description="maximum step size of the Co-Simulation solver, 0 = no limit"),
+        Variable("solver.method", "parameter", first + 2, type="Integer", start=0, min=0, max=2,
+                 description="Co-Simulation solver: 0 Dormand-Prince 5(4), RODAS4 while stiff "
+                             "(automatic); 1 Dormand-Prince only; 2 RODAS4 only"),
     ]
-    out += [Variable(f"_eventIndicator[{i + 1}]", "local", first + 2 + i,
+    out += [Variable(f"_eventIndicator[{i + 1}]", "local", first + 3 + i,
                      description="event indicator (relation of an if-expression)")
             for i in range(model.nz)]
     return out

@@ -21,7 +21,7 @@ from impactsim.fmu.model_description import model_description
 
 RUNTIME_DIR = Path(__file__).resolve().parent.parent / "runtime"
 RUNTIME_FILES = ["model.h", "instance.h", "instance.c", "events.c", "derivatives.c", "fmu_state.c",
-                 "solver.h", "solver.c"]
+                 "solver.h", "solver.c", "rosenbrock.h", "rosenbrock.c"]
 WRAPPERS = {2: ["fmi2Functions.c"], 3: ["fmi3_wrapper.h", "fmi3Functions.c", "fmi3Unsupported.c"]}
 CFLAGS = ["-O2", "-shared", "-fPIC", "-std=c99", "-Wall", "-fvisibility=hidden"]
 

@@ -150,7 +150,7 @@ int inst_check_token(const Instance *I, const char *token)
 static void vr_sizes(const ModelInfo *mi, int sizes[VK_INVALID])
 {
     const int n[VK_INVALID] = {1, mi->nx, mi->nx, mi->nu, mi->ny, mi->np, mi->npc, mi->nw, 1, 1,
-                               mi->nz};
+                               1, mi->nz};
     memcpy(sizes, n, sizeof n);
 }
 
@@ -183,6 +183,7 @@ VarKind inst_vr_kind(const Instance *I, unsigned vr, int *index)
 
 static int vr_type(const Instance *I, VarKind kind, int idx)
 {
+    if (kind == VK_METHOD) return VT_INTEGER;
     return kind == VK_PARAM ? I->mi->p_type[idx] : VT_REAL;
 }
 
@@ -296,6 +297,7 @@ int inst_get(Instance *I, const unsigned *vr, size_t n, double *v, int type)
         case VK_LOCAL: v[k] = I->w[idx]; break;
         case VK_RTOL: v[k] = I->s->solver_rtol; break;
         case VK_MAXSTEP: v[k] = I->s->solver_max_step; break;
+        case VK_METHOD: v[k] = I->s->solver_method; break;
         case VK_EVENT: v[k] = inst_reported_indicator(I, idx); break;
         default: return ST_ERROR;
         }
@@ -365,6 +367,15 @@ int inst_set(Instance *I, const unsigned *vr, size_t n, const double *v, int typ
                 break;
             }
             I->s->solver_max_step = v[k];
+            break;
+        case VK_METHOD:
+            if (!(v[k] == 0.0 || v[k] == 1.0 || v[k] == 2.0)) {
+                inst_log(I, ST_ERROR, "logStatusError",
+                         "solver.method must be 0 (automatic), 1 (explicit) or 2 (Rosenbrock)");
+                rc = ST_ERROR;
+                break;
+            }
+            I->s->solver_method = v[k];
             break;
         default:
             inst_log(I, ST_ERROR, "logStatusError", "variable vr %u cannot be set", vr[k]);

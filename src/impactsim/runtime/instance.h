@@ -40,6 +40,9 @@ typedef struct {
     double h_next;         /* CS: step size to try first in the next step, 0 = estimate */
     double tol_exp;        /* experiment tolerance, 0 = not given */
     double solver_rtol, solver_max_step;
+    double solver_method;  /* 0 automatic (explicit, Rosenbrock while stiff), 1 explicit, 2 Rosenbrock */
+    int stiff;             /* CS: the steps are Rosenbrock steps */
+    int n_stiff, n_nonstiff; /* CS: counts of the stiffness tests (solver.c: choose_method) */
     int phase;
     int valid;             /* cached xdot, y, z, w belong to the current time, x, u, p, m */
     int n_event_iter;      /* mode updates in the current event mode, guards chattering */
@@ -65,7 +68,7 @@ typedef struct Instance {
 
 /* value-reference layout (README.md) */
 typedef enum { VK_TIME, VK_STATE, VK_DER, VK_INPUT, VK_OUTPUT, VK_PARAM, VK_CPARAM, VK_LOCAL,
-               VK_RTOL, VK_MAXSTEP, VK_EVENT, VK_INVALID } VarKind;
+               VK_RTOL, VK_MAXSTEP, VK_METHOD, VK_EVENT, VK_INVALID } VarKind;
 VarKind inst_vr_kind(const Instance *I, unsigned vr, int *index);
 unsigned inst_vr_first(const Instance *I, VarKind kind);
 

@@ -26,5 +26,9 @@ int model_deriv(double t, const double *x, const double *u, const double *p, con
                 const double *m, double *xdot, double *z);
 int model_jvp(double t, const double *x, const double *u, const double *p, const double *pc,
               const double *m, const double *dx, const double *du, double *dxdot, double *dy);
+/* d xdot / d x (dense, column-major: fx[i + nx * j] = d xdot_i / d x_j) and d xdot / d t at
+ * frozen modes, for the solver's stiff (Rosenbrock) steps */
+int model_jac(double t, const double *x, const double *u, const double *p, const double *pc,
+              const double *m, double *fx, double *ft);
 
 #endif

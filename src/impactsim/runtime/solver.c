@@ -8,6 +8,8 @@
  * the modes are updated by event iteration and integration restarts. */
 #include "solver.h"
 
+#include "rosenbrock.h"
+
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
@@ -20,6 +22,8 @@ typedef struct {
     /* the last model evaluation (k[0], z0, ybuf, wbuf) was a full one at exactly the instance's
      * time and state: at the end of a step it is the evaluation an output read would compute */
     int at_point;
+    Rosenbrock *ros;
+    double hrho; /* h times the stiffness estimate of the last Dormand-Prince step */
 } Work;
 
 static const double C2 = 1.0 / 5, C3 = 3.0 / 10, C4 = 4.0 / 5, C5 = 8.0 / 9;
@@ -66,6 +70,12 @@ static Work *work(Instance *I)
     W->ybuf = d; d += ny;
     W->wbuf = d; d += nw;
     W->xd = d;
+    W->ros = ros_new(nx);
+    if (!W->ros) {
+        free(W->k[0]);
+        free(W);
+        return NULL;
+    }
     I->solver = W;
     return W;
 }
@@ -75,6 +85,7 @@ void solver_free(Instance *I)
     Work *W = (Work *)I->solver;
     if (!W) return;
     free(W->k[0]); /* the single data block starts at k[0] */
+    ros_free(W->ros);
     free(W);
     I->solver = NULL;
 }
@@ -141,11 +152,87 @@ static int rk_step(Instance *I, Work *W, double t, const double *y, double h, in
         W->y1[i] = y[i] + h * (A71 * k[0][i] + A73 * k[2][i] + A74 * k[3][i] + A75 * k[4][i] +
                                A76 * k[5][i]);
     if ((rc = rhs(I, W, t + h, W->y1, k[6], W->z1, full_end)) != RHS_OK) return rc;
+    /* Hairer's stiffness test (DOPRI5): stages 6 and 7 are both at t + h, so their slopes'
+     * difference over their arguments' difference estimates the dominant eigenvalue */
+    {
+        double num = 0.0, den = 0.0;
+        for (i = 0; i < nx; i++) {
+            double a = k[6][i] - k[5][i], b = W->y1[i] - yt[i];
+            num += a * a;
+            den += b * b;
+        }
+        W->hrho = den > 0.0 ? h * sqrt(num / den) : 0.0;
+    }
     for (i = 0; i < nx; i++)
         yt[i] = h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] +
                      E7 * k[6][i]);
     *err = wrms(I, yt, y, W->y1, rtol_of(I));
     return RHS_OK;
+}
+
+static int ros_rhs(Instance *I, void *ctx, double t, const double *x, double *xdot, double *z)
+{
+    return rhs(I, (Work *)ctx, t, x, xdot, z, 0);
+}
+
+/* One step of the current method: y1, k[6] = f(t+h, y1), z1 and the scaled error norm. A
+ * Rosenbrock step whose iteration matrix is singular counts as a trial point outside the
+ * model's domain (the step shrinks); a Jacobian the model cannot give ends the stiff phase. */
+static int step(Instance *I, Work *W, double t, const double *y, double h, int full_end,
+                double *err)
+{
+    int rc;
+    if (!I->s->stiff) return rk_step(I, W, t, y, h, full_end, err);
+    rc = ros_step(I, W->ros, ros_rhs, W, t, y, W->k[0], h, W->y1, W->yt);
+    if (rc == ROS_SINGULAR) return RHS_NONFINITE;
+    if (rc == ROS_JACOBIAN) {
+        inst_log(I, ST_OK, "logEvents", "no finite Jacobian at t=%.17g: explicit steps", t);
+        I->s->stiff = 0;
+        I->s->n_stiff = 0;
+        return rk_step(I, W, t, y, h, full_end, err);
+    }
+    if (rc != RHS_OK) return rc;
+    if ((rc = rhs(I, W, t + h, W->y1, W->k[6], W->z1, full_end)) != RHS_OK) return rc;
+    *err = wrms(I, W->yt, y, W->y1, rtol_of(I));
+    return RHS_OK;
+}
+
+/* Which method the next steps take (solver.method 0): Dormand-Prince until its own stiffness
+ * test has said "stability-limited" on 15 accepted steps with fewer than 6 others in between
+ * (Hairer's rule), then RODAS4 until the Jacobian's spectral radius would let Dormand-Prince
+ * take the next step with room (h rho < 2 on 15 accepted steps in a row; its stability
+ * boundary is about 3.3). Called after an accepted step, before its Jacobian is forgotten. */
+static void choose_method(Instance *I, Work *W, double h_next, double interval)
+{
+    StateHead *s = I->s;
+    if (s->solver_method != 0.0) {
+        s->stiff = s->solver_method == 2.0;
+        return;
+    }
+    if (!s->stiff) {
+        if (W->hrho > 3.25) {
+            s->n_nonstiff = 0;
+            if (++s->n_stiff >= 15) {
+                s->stiff = 1;
+                s->n_stiff = 0;
+                inst_log(I, ST_OK, "logEvents", "stiff at t=%.17g: Rosenbrock steps", s->time);
+            }
+        } else if (++s->n_nonstiff >= 6) {
+            s->n_stiff = 0;
+        }
+    } else {
+        double hc = fmin(h_next, interval) * ros_spectral_radius(W->ros);
+        if (hc < 2.0) {
+            if (++s->n_nonstiff >= 15) {
+                s->stiff = 0;
+                s->n_nonstiff = 0;
+                s->n_stiff = 0;
+                inst_log(I, ST_OK, "logEvents", "not stiff at t=%.17g: explicit steps", s->time);
+            }
+        } else {
+            s->n_nonstiff = 0;
+        }
+    }
 }
 
 static void dense_prepare(Instance *I, Work *W, const double *y, double h)
@@ -158,8 +245,10 @@ static void dense_prepare(Instance *I, Work *W, const double *y, double h)
         r[1][i] = dy;
         r[2][i] = b;
         r[3][i] = dy - h * k[6][i] - b;
-        r[4][i] = h * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] +
-                       D6 * k[5][i] + D7 * k[6][i]);
+        /* Rosenbrock steps: the cubic Hermite interpolant of y, f at both ends */
+        r[4][i] = I->s->stiff ? 0.0
+                              : h * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] +
+                                     D5 * k[4][i] + D6 * k[5][i] + D7 * k[6][i]);
     }
 }
 
@@ -251,6 +340,7 @@ static int handle_event(Instance *I, Work *W)
 {
     int rc;
     I->s->valid = 0;
+    ros_forget(W->ros); /* new modes */
     inst_log(I, ST_OK, "logEvents", "state event at t=%.17g", I->s->time);
     if ((rc = inst_event_iteration(I)) != ST_OK) return rc;
     rc = rhs(I, W, I->s->time, I->x, W->k[0], W->z0, 1);
@@ -280,6 +370,7 @@ int solver_integrate(Instance *I, double t_end)
 {
     const int nx = I->mi->nx;
     const double rtol = rtol_of(I), hmax = I->s->solver_max_step;
+    const double interval = t_end - I->s->time;
     double t = I->s->time, h = I->s->h_next, err = 0.0;
     int rc, rejected = 0, last_rc = RHS_OK;
     Work *W = work(I);
@@ -298,6 +389,8 @@ int solver_integrate(Instance *I, double t_end)
         return fail(I, rc, t);
     }
     W->at_point = 0; /* ybuf, wbuf are not (yet) of this point */
+    ros_forget(W->ros); /* parameters or inputs may have been set */
+    if (I->s->solver_method != 0.0) I->s->stiff = I->s->solver_method == 2.0;
     /* inputs or parameters set since the last step may have moved an indicator */
     if (!inst_modes_consistent(I, W->z0)) {
         if (handle_event(I, W) != ST_OK) return ST_ERROR;
@@ -306,6 +399,8 @@ int solver_integrate(Instance *I, double t_end)
     while (t < t_end) {
         double remaining = t_end - t, hmin = 8.0 * DBL_EPSILON * fmax(fabs(t), fabs(t_end));
         double h_natural, fac, t_ev;
+        /* error exponents: 1/5 for Dormand-Prince's 4th-order estimate, 1/4 for RODAS4's 3rd */
+        const double expo = I->s->stiff ? 0.25 : 0.2;
         int clipped = 0;
         if (remaining <= hmin) { /* rounding sliver: not worth a step */
             W->at_point = 0;  /* the time moves to t_end without a new evaluation */
@@ -325,29 +420,45 @@ int solver_integrate(Instance *I, double t_end)
             return ST_ERROR;
         }
         W->at_point = 0;
-        rc = rk_step(I, W, t, I->x, h, clipped, &err);
+        rc = step(I, W, t, I->x, h, clipped, &err);
         last_rc = rc;
         if (rc == RHS_FAIL) return fail(I, rc, t);
         if (rc == RHS_NONFINITE || !(err <= 1.0)) {
             /* a trial point may leave the model's domain: shrink like a rejection */
-            h *= rc == RHS_NONFINITE ? 0.25 : fmax(0.2, 0.9 * pow(err, -0.2));
+            h *= rc == RHS_NONFINITE ? 0.25 : fmax(0.2, 0.9 * pow(err, -expo));
             rejected = 1;
             continue;
         }
-        fac = err == 0.0 ? 5.0 : fmin(5.0, fmax(0.2, 0.9 * pow(err, -0.2)));
+        fac = err == 0.0 ? 5.0 : fmin(5.0, fmax(0.2, 0.9 * pow(err, -expo)));
         if (rejected) fac = fmin(fac, 1.0);
         rejected = 0;
         if (I->mi->nz > 0 && !inst_modes_consistent(I, W->z1)) {
             if ((rc = locate_event(I, W, t, h, &t_ev)) != RHS_OK) return fail(I, rc, t);
             if (t_ev < t + h) {
-                rc = rk_step(I, W, t, I->x, t_ev - t, 0, &err);
-                if (rc != RHS_OK) return fail(I, rc, t);
+                double hr = t_ev - t;
+                const int at_start = hr < 1e-3 * h;
+                /* An indicator that sits at exactly 0 and leaves it slowly (two equal angles)
+                 * changes sign on the dense output closer to t than the states resolve: the
+                 * step onto the far side of the bracket still ends with the indicator at 0,
+                 * and the next step would find the same root again, 1e-12 further on (for
+                 * hundreds of thousands of steps in Rosenbrock steps, whose LU leaves the two
+                 * angles unequal by rounding). A root in the first 0.1 % of the step whose
+                 * step still ends before it: double that step until it ends past the root. */
+                for (;;) {
+                    rc = step(I, W, t, I->x, hr, 0, &err);
+                    if (rc != RHS_OK) return fail(I, rc, t);
+                    if (!inst_modes_consistent(I, W->z1) || !at_start || hr >= h) break;
+                    hr = fmin(2.0 * hr, h);
+                }
+                t_ev = hr >= h ? (clipped ? t_end : t + h) : t + hr;
                 W->at_point = 0; /* a stage evaluation: no outputs (handle_event makes them) */
             } else {
                 t_ev = clipped ? t_end : t + h;
                 W->at_point = 0; /* the event search evaluated elsewhere since */
             }
             t = t_ev;
+            choose_method(I, W, h * fac, interval);
+            ros_forget(W->ros);
             memcpy(I->x, W->y1, sizeof(double) * (size_t)nx);
             I->s->time = t;
             if (!inst_modes_consistent(I, W->z1)) {
@@ -363,6 +474,8 @@ int solver_integrate(Instance *I, double t_end)
         /* only the step onto t_end evaluated k[6] fully, at t + h */
         W->at_point = clipped && t + h == t_end;
         t = clipped ? t_end : t + h;
+        choose_method(I, W, h * fac, interval);
+        ros_forget(W->ros);
         memcpy(I->x, W->y1, sizeof(double) * (size_t)nx);
         memcpy(W->k[0], W->k[6], sizeof(double) * (size_t)nx);
         memcpy(W->z0, W->z1, sizeof(double) * (size_t)I->mi->nz);
