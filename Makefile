@@ -49,7 +49,7 @@ bench-scatter: fmus
 
 # the solver tolerance against the diagnosis' resolution: features at several rtol (minutes)
 bench-tolerance: fmus
-	$(BIN)/python benchmarks/bench_tolerance.py
+	$(BIN)/python benchmarks/bench_tolerance.py --explicit 1e-8
 
 # hammer + JOINT at SPEED (bolted: until 25 kN preload; bar: the 1 s Table 1 test) -> results/<run id>/
 simulate: fmus

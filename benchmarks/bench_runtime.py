@@ -102,15 +102,23 @@ def bench_repository_fmu(path: Path) -> dict[str, float]:
            "cs_do_step_10us_us": 1e6 * _best_per_call(do_step, 200, repeats=3)}  # 0..2 ms
     if path.stem in RECORDED:
         out["recorded_0_5s_s"] = recorded(path, RECORDED[path.stem])
+    if path.stem in STIFF:
+        # the same run where the bolted joint is stiffest, by the solver's method
+        out["recorded_0_5s_stiff_s"] = {
+            label: recorded(path, RECORDED[path.stem], {**STIFF[path.stem], "solver.method": method})
+            for label, method in (("automatic", 0), ("explicit", 1))}
     return out
 
 
 # the combined FMUs as the diagnosis and the calibration run them, with these outputs
 RECORDED = {"HammerOnBar": ["measured_torque"],
             "HammerOnBoltedJoint": ["socket_tau", "preload", "thread_torque"]}
+# the diagnosis' re-fit corner where the examples' candidates sit (effects.py BASE_REFIT): the
+# bolt-head inertia at its lower bound, the sticking friction's mode at -1e7 1/s
+STIFF = {"HammerOnBoltedJoint": {"boltHead.J": 3e-5, "socket.k": 94900.0, "solver.rtol": 1e-8}}
 
 
-def recorded(path: Path, outputs: list[str]) -> float:
+def recorded(path: Path, outputs: list[str], start: dict[str, float] | None = None) -> float:
     """Best of three wall times of 0.5 s simulated at the 4 us output interval through
     cs_recording (doStep and an output read per step, the diagnosis' and calibration's runs)."""
     from impactsim.cs_recording import extracted, record_cs
@@ -120,7 +128,7 @@ def recorded(path: Path, outputs: list[str]) -> float:
     for _ in range(3):
         t0 = time.perf_counter()
         record_cs(unpacked, md, stop_time=0.5, output_interval=4e-6, outputs=outputs,
-                  start_values={"motor.n0_rpm": 12000.0})
+                  start_values={"motor.n0_rpm": 12000.0, **(start or {})})
         best = min(best, time.perf_counter() - t0)
     return best
 

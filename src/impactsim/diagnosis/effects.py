@@ -68,9 +68,12 @@ BASE_REFIT: dict[str, dict[str, tuple[float, float]]] = {
     "bolted_joint": {"boltHead.J": (3e-5, 1e-3), "socket.k": (3e3, 1e5)},
 }
 # boltHead.J from 3e-5, not lower: the sticking thread and head friction (regularised Coulomb)
-# is a stiff mode of rate ~ (friction slope) / J, and the FMU's explicit solver then takes 6x
-# longer at 1e-5 than at 3e-5 (16 s instead of 2.5 s per bolted bundle): one such corner of the
-# control's grid, inherited by every candidate, doubled a whole diagnosis
+# is a stiff mode of rate ~ (friction slope) / J, and the FMU's explicit solver took 6x longer
+# at 1e-5 than at 3e-5 (16 s instead of 2.5 s per bolted bundle): one such corner of the
+# control's grid, inherited by every candidate, doubled a whole diagnosis. Since the runtime
+# takes RODAS4 steps while stiff (runtime/README.md), a 0.59 s bolted run costs 3.1 s at 3e-5
+# and 3.5 s at 1e-5 (7.2 s at 3e-5 before): the bound could go lower, which moves the examples'
+# control (it sits on this bound) and needs the benchmark sets and examples run again
 CONTROL = "base_refit"
 
 def refit_space(rigs: set[str], base: Mapping[str, float], defaults: Mapping[str, float]
