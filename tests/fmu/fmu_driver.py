@@ -50,3 +50,27 @@ def _set_start(fmu: Any, path: Path, start: dict[str, float] | None) -> None:
 
 def get_real(fmu: Any, refs: list[int]) -> list[float]:
     return list(fmu.getReal(refs) if hasattr(fmu, "getReal") else fmu.getFloat64(refs))
+
+
+def open_logged_cs3(path: Path, params: dict[str, float], method: int,
+                    states: dict[str, float] | None = None) -> tuple[Any, list[str]]:
+    """An FMI 3 Co-Simulation instance with logging on, parameters and `solver.method` set and
+    the given state start values, initialized at t = 0; returns it and its (growing) list of
+    logged messages."""
+    md = read_model_description(str(path))
+    if path not in _EXTRACTED:
+        _EXTRACTED[path] = extract(str(path))
+    refs = vrs(path)
+    messages: list[str] = []
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=_EXTRACTED[path],
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="logged")
+    fmu.instantiate(loggingOn=True,
+                    logMessage=lambda env, status, category, msg: messages.append(msg.decode()))
+    if params:
+        fmu.setFloat64([refs[k] for k in params], list(params.values()))
+    fmu.setInt32([refs["solver.method"]], [method])
+    fmu.enterInitializationMode(startTime=0.0)
+    if states:
+        fmu.setFloat64([refs[k] for k in states], list(states.values()))
+    fmu.exitInitializationMode()
+    return fmu, messages

@@ -4,17 +4,14 @@ reference of the contact oscillator."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from contact_reference import NAMES, max_rel_error, reference
 from fmpy import extract, read_model_description
 from fmpy.fmi3 import FMU3Slave
-from fmu_driver import vrs
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu"))
-from contact_reference import NAMES, max_rel_error, reference  # noqa: E402
+from fmu_driver import open_logged_cs3, vrs
 
 AUTOMATIC, EXPLICIT, ROSENBROCK = 0, 1, 2
 
@@ -22,17 +19,8 @@ AUTOMATIC, EXPLICIT, ROSENBROCK = 0, 1, 2
 def _run(path: Path, params: dict[str, float], method: int, stop: float, interval: float
          ) -> tuple[dict[str, np.ndarray], list[str]]:
     """FMI 3 CS run sampled every `interval`; returns the samples and the logged messages."""
-    md = read_model_description(str(path))
     refs = vrs(path)
-    messages: list[str] = []
-    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="stiff")
-    fmu.instantiate(loggingOn=True, logMessage=lambda env, status, cat, msg: messages.append(msg.decode()))
-    if params:
-        fmu.setFloat64([refs[k] for k in params], list(params.values()))
-    fmu.setInt32([refs["solver.method"]], [method])
-    fmu.enterInitializationMode(startTime=0.0)
-    fmu.exitInitializationMode()
+    fmu, messages = open_logged_cs3(path, params, method)
     n = int(round(stop / interval))
     rows = []
     for i in range(n + 1):

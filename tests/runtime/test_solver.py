@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmu_driver import get_real, open_fmu, vrs
+from fmu_driver import get_real, open_fmu, open_logged_cs3, vrs
 
 OUT = ["phi1", "w2", "phi3", "w3", "contact.tau", "contact.d", "Jeff"]
 
@@ -72,20 +72,8 @@ def test_an_indicator_leaving_zero_slowly_is_located_where_the_states_resolve_it
     later (a secant from an end at exactly 0 proposes that end again and again: before the
     bisection fallback the search crept by 1e-12 of the step and gave up at the step's end,
     2.98e-6 s, with the contact already 4.4e-8 rad deep)."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi3 import FMU3Slave
-
-    md = read_model_description(str(fmu3))
-    refs = vrs(fmu3)
-    messages: list[str] = []
-    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(fmu3)),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="zero")
-    fmu.instantiate(loggingOn=True, logMessage=lambda env, st, cat, msg: messages.append(msg.decode()))
-    fmu.setFloat64([refs["phi1_0"]], [0.03])  # spring torque 50 * (0.03 - 0.01) on J2 (1e-4)
-    fmu.setInt32([refs["solver.method"]], [method])
-    fmu.enterInitializationMode(startTime=0.0)
-    fmu.setFloat64([refs["phi2"]], [0.01])
-    fmu.exitInitializationMode()
+    # spring torque 50 * (0.03 - 0.01) on J2 (1e-4)
+    fmu, messages = open_logged_cs3(fmu3, {"phi1_0": 0.03}, method, states={"phi2": 0.01})
     fmu.doStep(0.0, 1e-5)
     fmu.terminate()
     fmu.freeInstance()
