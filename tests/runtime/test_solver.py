@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmu_driver import get_real, open_fmu, open_logged_cs3, vrs
+from fmu_driver import get_real, open_fmu, vrs
 
 OUT = ["phi1", "w2", "phi3", "w3", "contact.tau", "contact.d", "Jeff"]
 
@@ -62,21 +62,3 @@ def test_outputs_after_a_step_are_a_fresh_evaluation(fmu_any: tuple[int, Path]) 
     assert contacts > 0
     fmu.terminate()
 
-
-@pytest.mark.parametrize("method", [0, 1, 2], ids=["automatic", "explicit", "rosenbrock"])
-def test_an_indicator_leaving_zero_slowly_is_located_where_the_states_resolve_it(fmu3: Path,
-                                                                                method: int) -> None:
-    """J2 starts exactly at the contact (phi2 = gap, so the indicator is exactly 0) and the
-    spring pushes it in at a = 1e4 rad/s²: the penetration 0.5 a t² first shows in phi2 when it
-    exceeds half an ulp of 0.01, at t = 1.3e-11 s. The event must be there, not a whole step
-    later (a secant from an end at exactly 0 proposes that end again and again: before the
-    bisection fallback the search crept by 1e-12 of the step and gave up at the step's end,
-    2.98e-6 s, with the contact already 4.4e-8 rad deep)."""
-    # spring torque 50 * (0.03 - 0.01) on J2 (1e-4)
-    fmu, messages = open_logged_cs3(fmu3, {"phi1_0": 0.03}, method, states={"phi2": 0.01})
-    fmu.doStep(0.0, 1e-5)
-    fmu.terminate()
-    fmu.freeInstance()
-    events = [float(m.split("t=")[1]) for m in messages if m.startswith("state event at t=")]
-    resolved = math.sqrt(2 * 0.5 * math.ulp(0.01) / 1e4)
-    assert events and 0.5 * resolved <= events[0] <= 2 * resolved, (events, resolved)

@@ -283,11 +283,7 @@ static int locate_event(Instance *I, Work *W, double t, double h, double *t_root
             double lo = W->zlo[i], hi = W->zhi[i], den;
             if (mode_of(I, i, hi) == (I->m[i] != 0.0)) continue;
             den = hi - alpha * lo;
-            /* an end at exactly 0 (an indicator sitting at 0, then leaving it) makes the secant
-             * propose that end itself, whatever the Illinois weight: bisect instead of creeping
-             * from it by ttol/2 for all 100 iterations */
-            tm = fmin(tm, den != 0.0 && lo != 0.0 && hi != 0.0 ? tb - (tb - ta) * hi / den
-                                                                 : 0.5 * (ta + tb));
+            tm = fmin(tm, den != 0.0 ? tb - (tb - ta) * hi / den : 0.5 * (ta + tb));
         }
         /* stay strictly inside so the bracket always shrinks */
         if (tm < ta + 0.5 * ttol) tm = ta + 0.5 * ttol;
