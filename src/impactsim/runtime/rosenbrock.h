@@ -15,9 +15,11 @@ void ros_forget(Rosenbrock *R);
 /* Evaluates f and z at (t, x): 0 on success, else a solver.c RHS_* code */
 typedef int (*RosRhs)(Instance *I, void *ctx, double t, const double *x, double *xdot, double *z);
 
-/* One RODAS4 step from (t, y) with f0 = f(t, y): y1, the error vector's scaled norm (by the
- * weights `sc`), and the stage arguments and slopes the stiffness estimate needs.
- * Returns 0, a RosRhs code, or ROS_SINGULAR when the iteration matrix cannot be factored. */
+/* One RODAS4 step from (t, y) with f0 = f(t, y): the solution y1 and the embedded error
+ * estimate err_vec (in the units of y; the caller scales it). The Jacobian is evaluated at
+ * (t, y) unless kept from a rejected try at the same point (ros_forget clears it).
+ * Returns 0, a RosRhs code, ROS_JACOBIAN when the model gives no finite Jacobian, or
+ * ROS_SINGULAR when the iteration matrix cannot be factored. */
 enum { ROS_SINGULAR = 100, ROS_JACOBIAN = 101 };
 int ros_step(Instance *I, Rosenbrock *R, RosRhs rhs, void *ctx, double t, const double *y,
              const double *f0, double h, double *y1, double *err_vec);

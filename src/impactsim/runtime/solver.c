@@ -5,7 +5,11 @@
  * event is a point where an event indicator no longer agrees with its mode. It is bracketed
  * within the accepted step, narrowed on the dense output (Illinois), and the step is then
  * redone with the full 5th-order formula to end exactly on the far side of the root, where
- * the modes are updated by event iteration and integration restarts. */
+ * the modes are updated by event iteration and integration restarts.
+ *
+ * Stiff phases: choose_method switches to RODAS4 steps (rosenbrock.c) while Dormand-Prince is
+ * stability-limited, and back; a Rosenbrock step fills the same y1, k[6], z1, so acceptance,
+ * step size and events are handled alike (its dense output is the cubic Hermite one). */
 #include "solver.h"
 
 #include "rosenbrock.h"
