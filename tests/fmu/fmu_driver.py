@@ -52,11 +52,9 @@ def get_real(fmu: Any, refs: list[int]) -> list[float]:
     return list(fmu.getReal(refs) if hasattr(fmu, "getReal") else fmu.getFloat64(refs))
 
 
-def open_logged_cs3(path: Path, params: dict[str, float], method: int,
-                    states: dict[str, float] | None = None) -> tuple[Any, list[str]]:
-    """An FMI 3 Co-Simulation instance with logging on, parameters and `solver.method` set and
-    the given state start values, initialized at t = 0; returns it and its (growing) list of
-    logged messages."""
+def open_logged_cs3(path: Path, params: dict[str, float], method: int) -> tuple[Any, list[str]]:
+    """An FMI 3 Co-Simulation instance with logging on, parameters and `solver.method` set,
+    initialized at t = 0; returns it and its (growing) list of logged messages."""
     md = read_model_description(str(path))
     if path not in _EXTRACTED:
         _EXTRACTED[path] = extract(str(path))
@@ -70,7 +68,5 @@ def open_logged_cs3(path: Path, params: dict[str, float], method: int,
         fmu.setFloat64([refs[k] for k in params], list(params.values()))
     fmu.setInt32([refs["solver.method"]], [method])
     fmu.enterInitializationMode(startTime=0.0)
-    if states:
-        fmu.setFloat64([refs[k] for k in states], list(states.values()))
     fmu.exitInitializationMode()
     return fmu, messages

@@ -61,4 +61,3 @@ def test_outputs_after_a_step_are_a_fresh_evaluation(fmu_any: tuple[int, Path]) 
         contacts += kept[OUT.index("contact.tau")] != 0.0
     assert contacts > 0
     fmu.terminate()
-
