@@ -44,7 +44,7 @@ static const double C[NS][NS] = {
 /* y1 = Y_6 + K_6 (stiffly accurate): m_i = a_6i for i < 6, m_6 = 1 */
 
 struct Rosenbrock {
-    int n, ny, have_jac;
+    int n, have_jac;
     double h_lu;      /* step size G is factored for, 0 = none */
     double *fx, *ft;  /* Jacobian (column-major, as model_jac writes it) and df/dt */
     double *G;        /* LU of G, row-major */
@@ -52,10 +52,9 @@ struct Rosenbrock {
     double *K[NS], *Y, *F, *dy, *zs;
 };
 
-Rosenbrock *ros_new(int nx)
+Rosenbrock *ros_new(const ModelInfo *mi)
 {
-    const ModelInfo *mi = &MODEL_INFO;
-    const int n = nx, ny = mi->ny, nz = mi->nz;
+    const int n = mi->nx, ny = mi->ny, nz = mi->nz;
     Rosenbrock *R = (Rosenbrock *)calloc(1, sizeof(Rosenbrock));
     double *d;
     int i;
@@ -69,7 +68,6 @@ Rosenbrock *ros_new(int nx)
         return NULL;
     }
     R->n = n;
-    R->ny = ny;
     R->fx = d; d += n * n;
     R->G = d; d += n * n;
     for (i = 0; i < NS; i++, d += n) R->K[i] = d;

@@ -6,7 +6,7 @@
 
 typedef struct Rosenbrock Rosenbrock;
 
-Rosenbrock *ros_new(int nx);
+Rosenbrock *ros_new(const ModelInfo *mi);
 void ros_free(Rosenbrock *R);
 /* the Jacobian belongs to the point a step starts from and to the modes: forget it when either
  * moves */

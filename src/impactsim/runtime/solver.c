@@ -74,7 +74,7 @@ static Work *work(Instance *I)
     W->ybuf = d; d += ny;
     W->wbuf = d; d += nw;
     W->xd = d;
-    W->ros = ros_new(nx);
+    W->ros = ros_new(I->mi);
     if (!W->ros) {
         free(W->k[0]);
         free(W);
