@@ -77,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
             t_diag = json.loads(timing.read_text())["diagnose_s"] if timing.exists() else None
         d = json.loads((out / "diagnosis.json").read_text())
         rank = {r["effect"]: r for r in d["ranking"]}
+        # the drawn magnitudes beside the fit, so a set's JSON shows a search miss on its own
+        answer = json.loads(case.with_name(case.name + ".answer.json").read_text())
         rows.append({"truth": truth, "verdict": d["verdict"], "correct": d["verdict"] == truth,
                      "truth_reduction": rank.get(truth, {}).get("reduction"),
                      "truth_delta_chi2": rank.get(truth, {}).get("delta_chi2"),
@@ -84,6 +86,8 @@ def main(argv: list[str] | None = None) -> int:
                      "truth_delta_chi2_lower": rank.get(truth, {}).get("delta_chi2_lower"),
                      "within_margin": [r["effect"] for r in d["ranking"] if r.get("within_margin")],
                      "ranking": [r["effect"] for r in d["ranking"]],
+                     "truth_parameters": answer["parameters"],
+                     "truth_fitted": rank.get(truth, {}).get("parameters"),
                      "gap": d["baseline"]["gap"], "base_parameters": d["baseline"]["parameters"],
                      "generate_s": t_gen, "diagnose_s": t_diag,
                      "missing": d["missing"]})
