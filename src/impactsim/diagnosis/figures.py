@@ -86,17 +86,22 @@ def gap_figure(path: Path, ranking: pd.DataFrame, before: str = "base") -> Path:
     "before" gaps are (the base, or the base re-fit control); significant candidates bold."""
     fig, ax = plt.subplots(figsize=(9, 0.45 * len(ranking) + 1.5), layout="constrained")
     y = np.arange(len(ranking))
-    ax.barh(y - 0.2, ranking.gap_holdout_after, 0.4, label="holdout, with effect", color="tab:green")
-    ax.barh(y + 0.2, ranking.gap_diagnose_after, 0.4, label="diagnose, with effect", color="tab:olive")
-    ax.axvline(float(ranking.gap_holdout_before.iloc[0]), color="tab:green", ls="--",
-               label=f"holdout, {before}")
-    ax.axvline(float(ranking.gap_diagnose_before.iloc[0]), color="tab:olive", ls=":",
-               label=f"diagnose, {before}")
+    for dy, col, label, color in [(-0.2, "gap_holdout_after", "holdout, with effect", "tab:green"),
+                                  (0.2, "gap_diagnose_after", "diagnose, with effect", "tab:olive")]:
+        vals = ranking[col].to_numpy(float)
+        bars = ax.barh(y + dy, np.nan_to_num(vals), 0.4, label=label, color=color)
+        # the number at every bar: a gap of 0 (the best outcome) has no bar to see
+        ax.bar_label(bars, [f"{v:.2f}" if np.isfinite(v) else "n/a" for v in vals], fontsize=7,
+                     padding=2)
+    gh0, gd0 = float(ranking.gap_holdout_before.iloc[0]), float(ranking.gap_diagnose_before.iloc[0])
+    ax.axvline(gh0, color="tab:green", ls="--", label=f"holdout, {before} ({gh0:.2f})")
+    ax.axvline(gd0, color="tab:olive", ls=":", label=f"diagnose, {before} ({gd0:.2f})")
     sig = ranking.significant.to_numpy(bool) if "significant" in ranking else np.zeros(len(ranking), bool)
     ax.set_yticks(y, [f"{e} (significant)" if s else e for e, s in zip(ranking.effect, sig)])
     for label, s in zip(ax.get_yticklabels(), sig):
         label.set_fontweight("bold" if s else "normal")
     ax.invert_yaxis()
+    ax.margins(x=0.12)  # room for the labels
     ax.set_xlabel("gap (excess chi² per row, sqrt; 0 = within sampling noise)")
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1))  # beside the bars, never on them
     return save_figure(fig, path, dpi=80)
