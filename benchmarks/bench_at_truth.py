@@ -30,6 +30,7 @@ from bench_diagnosis import add_run_options, diagnose_case
 
 from impactsim.atomic import write_text
 from impactsim.diagnosis.effects import EFFECTS
+from impactsim.diagnosis.generator import answer_path
 from impactsim.diagnosis.replicates import options_error
 
 PIN_WIDTH = 1e-6
@@ -84,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         if truth not in EFFECTS:
             p.error(f"unknown effect {truth!r}; expected one of {list(EFFECTS)}")
         case = a.work / "cases" / f"case_{truth}"
-        answer_file = case.with_name(case.name + ".answer.json")
+        answer_file = answer_path(case)
         blind = a.work / "diagnoses" / f"case_{truth}" / "diagnosis.json"
         if not answer_file.is_file() or not blind.is_file():
             p.error(f"{truth}: needs {answer_file} and {blind} (run bench_diagnosis.py first)")

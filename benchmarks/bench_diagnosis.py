@@ -23,7 +23,7 @@ from pathlib import Path
 from impactsim.atomic import write_text
 from impactsim.diagnosis.base_calibration import BaseCalibrator
 from impactsim.diagnosis.effects import EFFECTS
-from impactsim.diagnosis.generator import generate_case
+from impactsim.diagnosis.generator import answer_path, generate_case
 from impactsim.diagnosis.replicates import options_error
 from impactsim.diagnosis.run import default_simulator, diagnose
 from impactsim.diagnosis.simulation import RTOL, rtol_error
@@ -76,18 +76,18 @@ def main(argv: list[str] | None = None) -> int:
         else:  # resumed: the time of the run that made it, if it was recorded
             t_diag = json.loads(timing.read_text())["diagnose_s"] if timing.exists() else None
         d = json.loads((out / "diagnosis.json").read_text())
-        rank = {r["effect"]: r for r in d["ranking"]}
+        right = next((r for r in d["ranking"] if r["effect"] == truth), {})  # the truth's candidate
         # the drawn magnitudes beside the fit, so a set's JSON shows a search miss on its own
-        answer = json.loads(case.with_name(case.name + ".answer.json").read_text())
+        answer = json.loads(answer_path(case).read_text())
         rows.append({"truth": truth, "verdict": d["verdict"], "correct": d["verdict"] == truth,
-                     "truth_reduction": rank.get(truth, {}).get("reduction"),
-                     "truth_delta_chi2": rank.get(truth, {}).get("delta_chi2"),
-                     "truth_delta_chi2_signature": rank.get(truth, {}).get("delta_chi2_signature"),
-                     "truth_delta_chi2_lower": rank.get(truth, {}).get("delta_chi2_lower"),
+                     "truth_reduction": right.get("reduction"),
+                     "truth_delta_chi2": right.get("delta_chi2"),
+                     "truth_delta_chi2_signature": right.get("delta_chi2_signature"),
+                     "truth_delta_chi2_lower": right.get("delta_chi2_lower"),
                      "within_margin": [r["effect"] for r in d["ranking"] if r.get("within_margin")],
                      "ranking": [r["effect"] for r in d["ranking"]],
                      "truth_parameters": answer["parameters"],
-                     "truth_fitted": rank.get(truth, {}).get("parameters"),
+                     "truth_fitted": right.get("parameters"),
                      "gap": d["baseline"]["gap"], "base_parameters": d["baseline"]["parameters"],
                      "generate_s": t_gen, "diagnose_s": t_diag,
                      "missing": d["missing"]})

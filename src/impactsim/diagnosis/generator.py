@@ -128,6 +128,11 @@ def record_bundles(params: Mapping[str, float], *, seed: int = 0, duration_scale
     return runs, out
 
 
+def answer_path(case: Path) -> Path:
+    """Where a generated case's answer lies: beside the case folder, never inside it."""
+    return case.with_name(case.name + ".answer.json")
+
+
 def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, float] | None = None,
                   seed: int = 0, duration_scale: float = 1.0, simulator: FmuSimulator | None = None,
                   bundles: list[str] | None = None) -> Path:
@@ -167,7 +172,7 @@ def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, flo
     answer = {"case": out.name, "effect": effect or "none", "parameters": params, "seed": seed,
               "scatter": SCATTER, "noise": NOISE, "duration_scale": duration_scale,
               "scatter_phases": {n: dict(r.fixed) for n, r in runs.items()}, "n_impacts": counts}
-    write_text(out.with_name(out.name + ".answer.json"), json.dumps(answer, indent=2))
+    write_text(answer_path(out), json.dumps(answer, indent=2))
     return out
 
 
