@@ -36,11 +36,12 @@ bench-diagnosis: fmus
 	$(BIN)/python benchmarks/bench_diagnosis.py
 
 # a bench-diagnosis work folder's cases again, each true effect pinned at its true parameters:
-# a search miss or the significance rule's power (WORK=results/bench_diagnosis TRUTHS=a,b)
+# a search miss or the significance rule's power (WORK=results/bench_diagnosis TRUTHS=a,b;
+# SCALES=1,1.0001 also pins at the truth times each factor)
 WORK ?= results/bench_diagnosis
 bench-at-truth: fmus
 	$(BIN)/python benchmarks/bench_at_truth.py --work $(WORK) $(if $(TRUTHS),--truths $(TRUTHS)) \
-		--out $(WORK)/at_truth.json
+		$(if $(SCALES),--scales $(SCALES)) --out $(WORK)/at_truth.json
 
 # the diagnosis' standard errors against 40 independent records of the same tool (minutes);
 # CASES="dir ..." places those cases' bundles among the records

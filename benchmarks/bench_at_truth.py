@@ -8,6 +8,11 @@ calibration, which the pinned candidate still re-fits through its profile).
     .venv/bin/python benchmarks/bench_at_truth.py --work results/bench_seed3000 \
         --truths socket_backlash --out results/at_truth_seed3000.json
 
+`--scales 1,1.0001,0.8` pins the candidate at the true parameters times each factor in turn (one
+entry per factor under "pinned"): how far a verdict at the truth survives a change of the
+parameters far below anything a fit resolves (the impact regimes are chaotic), and how the
+candidate fares along its own axis.
+
 The pinned candidate keeps everything else of the blind diagnosis: the base calibration, the
 control, the re-fitted base parameters and the profile of its calibrated ones; only its own
 parameters' ranges shrink to the true value (a relative width of PIN_WIDTH, so that the fit's
@@ -34,21 +39,23 @@ from impactsim.diagnosis.generator import answer_path
 from impactsim.diagnosis.replicates import options_error
 
 PIN_WIDTH = 1e-6
-KEYS = ("reduction", "delta_chi2", "delta_chi2_signature", "delta_chi2_lower", "delta_chi2_threshold",
-        "chi2_signature_before", "chi2_critical", "significant")
+KEYS = ("reduction", "gap_diagnose_after", "delta_chi2", "delta_chi2_signature", "delta_chi2_lower",
+        "delta_chi2_threshold", "chi2_signature_before", "chi2_critical", "significant")
 
 
 @contextmanager
-def pinned(name: str, truth: Mapping[str, float]) -> Iterator[None]:
-    """EFFECTS[name] with its own parameters that `truth` names held at their true values, for
-    the duration of the block (the vocabulary is module state that run.py and ranking.py read)."""
+def pinned(name: str, truth: Mapping[str, float], scale: float = 1.0) -> Iterator[None]:
+    """EFFECTS[name] with its own parameters that `truth` names held at their true values times
+    `scale`, for the duration of the block (the vocabulary is module state that run.py and
+    ranking.py read)."""
     eff = EFFECTS[name]
     params = {}
     for p, (default, lo, hi) in eff.parameters.items():
         if p in truth:
-            v = float(truth[p])
+            v = float(truth[p]) * scale
             if not lo <= v <= hi or v == 0.0:
-                raise ValueError(f"{name}: true {p} = {v} outside its range [{lo}, {hi}] or 0")
+                raise ValueError(f"{name}: pinned {p} = {v} (truth x {scale:g}) outside its range "
+                                 f"[{lo}, {hi}] or 0")
             params[p] = (v, v * (1 - PIN_WIDTH), v * (1 + PIN_WIDTH))
         else:
             params[p] = (default, lo, hi)
@@ -73,11 +80,18 @@ def main(argv: list[str] | None = None) -> int:
     add_run_options(p)
     p.add_argument("--jaw-scatter", type=float, default=0.0, help="as impactsim diagnose --jaw-scatter")
     p.add_argument("--replicates", type=int, default=1, help="as impactsim diagnose --replicates")
+    p.add_argument("--scales", default="1", help="pin at the truth times each of these factors")
     p.add_argument("--out", type=Path, required=True)
     a = p.parse_args(argv)
     wrong = options_error(a.jaw_scatter, a.replicates)
     if wrong:
         p.error(wrong)
+    try:
+        scales = [float(x) for x in a.scales.split(",") if x.strip()]
+    except ValueError:
+        p.error(f"--scales: expected comma-separated positive numbers, got {a.scales!r}")
+    if not scales or min(scales) <= 0:
+        p.error(f"--scales: expected comma-separated positive numbers, got {a.scales!r}")
     # the simulation options name the output folder: runs with other options never mix
     tag = "at_truth" if a.jaw_scatter == 0 else f"at_truth_scatter{a.jaw_scatter:g}x{a.replicates}"
     rows = []
@@ -90,23 +104,32 @@ def main(argv: list[str] | None = None) -> int:
         if not answer_file.is_file() or not blind.is_file():
             p.error(f"{truth}: needs {answer_file} and {blind} (run bench_diagnosis.py first)")
         answer = json.loads(answer_file.read_text())
-        out = a.work / tag / f"case_{truth}"
         t0 = time.perf_counter()
-        if not (out / "diagnosis.json").exists():
-            with pinned(truth, answer["parameters"]):
-                diagnose_case(case, out, [truth], max_evaluations=a.max_evaluations, boot=a.boot,
-                              calibration_evaluations=a.calibration_evaluations,
-                              jaw_scatter=a.jaw_scatter, replicates=a.replicates)
-        at = json.loads((out / "diagnosis.json").read_text())
-        rows.append({"truth": truth, "true_parameters": answer["parameters"],
-                     "blind": row_of(json.loads(blind.read_text()), truth),
-                     "at_truth": row_of(at, truth), "diagnose_s": time.perf_counter() - t0})
-        b, t = rows[-1]["blind"], rows[-1]["at_truth"]
-        print(f"{truth:>24s}: blind q05 {b.get('delta_chi2_lower')}, at truth q05 "
-              f"{t.get('delta_chi2_lower')} (credited {t.get('delta_chi2_signature')}, reduction "
-              f"{t.get('reduction')})", flush=True)
-    write_text(a.out, json.dumps({"work": str(a.work), "pin_width": PIN_WIDTH, "jaw_scatter": a.jaw_scatter,
-                                  "replicates": a.replicates, "cases": rows}, indent=2))
+        pins = []
+        for scale in scales:
+            out = a.work / (tag if scale == 1 else f"{tag}_x{scale:g}") / f"case_{truth}"
+            if not (out / "diagnosis.json").exists():
+                with pinned(truth, answer["parameters"], scale):
+                    diagnose_case(case, out, [truth], max_evaluations=a.max_evaluations, boot=a.boot,
+                                  calibration_evaluations=a.calibration_evaluations,
+                                  jaw_scatter=a.jaw_scatter, replicates=a.replicates)
+            pins.append({"scale": scale, **row_of(json.loads((out / "diagnosis.json").read_text()), truth)})
+            t = pins[-1]
+            print(f"{truth:>24s} x {scale:g}: q05 {t.get('delta_chi2_lower')} (credited "
+                  f"{t.get('delta_chi2_signature')}, reduction {t.get('reduction')})", flush=True)
+        row = {"truth": truth, "true_parameters": answer["parameters"],
+               "blind": row_of(json.loads(blind.read_text()), truth)}
+        # the first factor-1 pin keeps the key earlier files have; the others are listed
+        at = next((x for x in pins if x["scale"] == 1), None)
+        if at is not None:
+            row["at_truth"] = {k: v for k, v in at.items() if k != "scale"}
+        if len(pins) > 1 or at is None:
+            row["pinned"] = pins
+        rows.append({**row, "diagnose_s": time.perf_counter() - t0})
+        print(f"{truth:>24s}: blind q05 {row['blind'].get('delta_chi2_lower')}", flush=True)
+    write_text(a.out, json.dumps({"work": str(a.work), "pin_width": PIN_WIDTH, "scales": scales,
+                                  "jaw_scatter": a.jaw_scatter, "replicates": a.replicates, "cases": rows},
+                                 indent=2))
     print(f"wrote {a.out}")
     return 0
 
