@@ -45,6 +45,10 @@ def test_withheld_anvil_torsion_mode_is_found(bench_case: Callable[[str], Path],
     top = d["ranking"][0]
     assert top["reduction"] >= 0.5
     assert d["baseline"]["calibrated_on"] == ["hb_medium"] and d["baseline"]["parameters"]
+    # a verdict far above the rule's threshold holds when its holdout is drawn again
+    stab = d["stability"]
+    assert stab["effect"] == "anvil_torsion_mode" and stab["significant_in"] == stab["of"] == 5
+    assert stab["points"][0]["delta_chi2_lower"] == pytest.approx(top["delta_chi2_lower"], rel=1e-12)
 
 
 def test_control_gets_verdict_none(bench_case: Callable[[str], Path], tmp_path: Path) -> None:

@@ -30,6 +30,17 @@ def doc(verdict: str = "thread_friction_preload") -> dict:
                           localization=LOC, ranking=RANK, verdict=verdict, rule="rule")
 
 
+STAB = {"effect": "thread_friction_preload", "of": 2, "significant_in": 1,
+        "points": [{"relative_change": 0.0, "reduction": 0.65, "significant": True},
+                   {"relative_change": 1e-5, "reduction": 0.2, "significant": False}]}
+
+
+def test_stability_record_is_validated_and_kept() -> None:
+    d = doc()
+    d["stability"] = copy.deepcopy(STAB)
+    validate(d)
+
+
 def test_document_has_the_spec_fields(tmp_path) -> None:
     d = doc()
     validate(d)
@@ -55,6 +66,8 @@ def test_document_has_the_spec_fields(tmp_path) -> None:
     (lambda d: d["ranking"][0].update(reduction=0.9), "1 - gap_holdout_after"),
     (lambda d: d.update(verdict="battery_sag"), "not the best"),
     (lambda d: d.update(verdict="maybe"), "neither an effect name"),
+    (lambda d: d.update(stability={**STAB, "effect": "battery_sag"}), "stability.effect"),
+    (lambda d: d.update(stability={**STAB, "significant_in": 2}), "stability.significant_in"),
 ])
 def test_validation_names_the_problem(tmp_path, mutate, msg) -> None:
     d = copy.deepcopy(doc())

@@ -118,6 +118,13 @@ def test_diagnose_end_to_end_finds_the_withheld_effect(tmp_path: Path) -> None:
         assert far["total"][s]["gap_after"] == pytest.approx(top[f"gap_{s}_after"])
     worst = [r for r in far["per_feature"] if r["set"] == "holdout"][0]
     assert worst["state"] == "4" and worst["gap_after"] < 0.5 * worst["gap_before"]
+    # drawn again: the fit's own point is the ranking's row (ranked alone, the same numbers), and
+    # this simulator is smooth in its parameters, so a change of 2e-5 moves the reduction < 1e-3
+    stab = d["stability"]
+    assert stab["effect"] == "anvil_torsion_mode" and stab["of"] == 5
+    assert stab["points"][0]["reduction"] == pytest.approx(top["reduction"], rel=1e-12)
+    assert stab["significant_in"] == 5
+    assert stab["reduction_range"][1] - stab["reduction_range"][0] < 1e-3
     html = o.html_path.read_text()
     assert html.count("data:image/png;base64,") >= 5 and "anvil_torsion_mode" in html
 
@@ -220,8 +227,10 @@ def test_an_interrupted_diagnosis_resumes_where_it_stopped(tmp_path: Path) -> No
             raise KeyboardInterrupt  # Ctrl-C during the second candidate's fit
         return fake_engine(params, bundles)
 
+    # without the redraw of the best candidate (stability.py): it simulates that candidate again
+    # after its fit, finished or resumed, which is not what `seen` is to show here
     kw = dict(effects=["battery_sag", "anvil_torsion_mode"], max_evaluations=4, n_boot=100, progress=False,
-              workers=1, simulator_factory=lambda c: engine)
+              workers=1, simulator_factory=lambda c: engine, stability=False)
     full = diagnose(case, tmp_path / "full", **kw)
     assert not (tmp_path / "full" / "checkpoint").exists()
     first = state["seen"][0]
@@ -259,8 +268,9 @@ def test_the_fit_progress_counts_every_bundle_run(tmp_path: Path, capsys: pytest
         runs.append(len(out))
         return out
 
+    # stability=False: the redraw after the fits has a bar of its own (stability.py)
     diagnose(case, tmp_path / "out", simulator_factory=lambda c: engine, effects=["battery_sag",
-             "anvil_torsion_mode"], max_evaluations=4, n_boot=50, progress=True, workers=1)
+             "anvil_torsion_mode"], max_evaluations=4, n_boot=50, progress=True, workers=1, stability=False)
     err = capsys.readouterr().err
     shown = [int(n) for n in re.findall(r"(\d+) bundle runs", err)]
     assert "fitting anvil_torsion_mode" in err and "fitting battery_sag" in err

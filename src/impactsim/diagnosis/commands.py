@@ -33,6 +33,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    help=f"relative tolerance of the FMUs' solver (default {RTOL:g}; `make bench-tolerance` "
                         "shows what a tighter one changes)")
     p.add_argument("--boot", type=int, default=200, help="bootstrap replicates of the significance rule")
+    p.add_argument("--no-stability", action="store_true",
+                   help="skip the best candidate's holdout predicted again at its parameters changed by "
+                        "a few parts in 1e5 (stability.py; about a minute)")
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted run into the same --out: the calibration, control and "
                         "candidate fits it finished are taken from OUT/checkpoint (only if case, FMUs, "
@@ -70,7 +73,7 @@ def _diagnose(args: argparse.Namespace) -> int:
                      calibrator=None if args.no_calibrate else BaseCalibrator(
                          max_nfev=args.calibration_evaluations, progress=not args.no_progress),
                      n_boot=args.boot, progress=not args.no_progress, simulator_factory=factory,
-                     resume=args.resume)
+                     resume=args.resume, stability=not args.no_stability)
     except (ReportError, CheckpointError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

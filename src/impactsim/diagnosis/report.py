@@ -59,11 +59,14 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                    verdict: str, rule: str, missing: Sequence[str] = (),
                    calibration: Mapping[str, Any] | None = None,
                    control: Mapping[str, Any] | None = None,
-                   how_far: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                   how_far: Mapping[str, Any] | None = None,
+                   stability: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The `impact-diagnosis/1` document. Besides the spec's fields it carries
     `significance_rule`, `gap_definition`, `status` ("complete"/"partial") and `missing`
-    (what could not be done), so a partial report says what is missing, and `how_far`: the
-    best candidate's gap before and after per feature and bundle set (how_far.py)."""
+    (what could not be done), so a partial report says what is missing, `how_far`: the
+    best candidate's gap before and after per feature and bundle set (how_far.py), and
+    `stability`: the best candidate's result with its holdout prediction drawn again
+    (stability.py)."""
     loc = localization[localization.z.notna()] if len(localization) else localization
     doc: dict[str, Any] = {
         "format": FORMAT,
@@ -100,6 +103,9 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
     if how_far:
         # beyond the spec: "how far", per feature and in total (issue: in the JSON too)
         doc["how_far"] = json.loads(json.dumps(how_far, default=float), parse_constant=lambda c: None)
+    if stability:
+        # beyond the spec: how far the best candidate's result holds under the regimes' chaos
+        doc["stability"] = json.loads(json.dumps(stability, default=float), parse_constant=lambda c: None)
     if ranking is not None:
         for r in ranking.itertuples():
             doc["ranking"].append({
@@ -193,6 +199,19 @@ def validate(doc: Mapping[str, Any]) -> None:
                         v = need(r, k, num, f"how_far.{part}[{i}]", nullable=True)
                         if v is not None and v < 0:
                             bad.append(f"how_far.{part}[{i}].{k}: negative")
+    stab = doc.get("stability")
+    if stab is not None:
+        if not isinstance(stab, Mapping) or not names or stab.get("effect") != names[0]:
+            bad.append("stability.effect: not the first candidate of the ranking")
+        else:
+            pts = need(stab, "points", list, "stability") or []
+            for i, r in enumerate(pts):
+                need(r, "relative_change", num, f"stability.points[{i}]")
+                need(r, "reduction", num, f"stability.points[{i}]", nullable=True)
+                need(r, "significant", bool, f"stability.points[{i}]")
+            k = need(stab, "significant_in", int, "stability")
+            if k is not None and k != sum(bool(r.get("significant")) for r in pts):
+                bad.append("stability.significant_in: not the number of significant points")
     verdict = need(doc, "verdict", str, "")
     if verdict is not None and verdict != "none":
         if verdict not in EFFECTS:

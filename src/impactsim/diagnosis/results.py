@@ -20,6 +20,7 @@ from .how_far import how_far
 from .localisation import heatmap
 from .ranking import MIN_DELTA_CHI2, MIN_FRACTION, RULE
 from .segmentation import STATES, Segmentation
+from .stability import stability_sentence
 from .summary import summary_html
 
 
@@ -39,7 +40,8 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
            *, gaps: Mapping[str, float] | None = None,
            cand_tables: Mapping[str, pd.DataFrame] | None = None,
            base_params: Mapping[str, float] | None = None, calibrated_on: list[str] | None = None,
-           calibration: Mapping | None = None, control: Mapping | None = None) -> Outcome:
+           calibration: Mapping | None = None, control: Mapping | None = None,
+           stability: Mapping | None = None) -> Outcome:
     """Write `diagnosis.json` (validated), `report.html`, its figures and the CSV tables of
     what run.py found into `out_dir`; `simsegs` are the simulated segmentations the signal
     figure shows beside the measured ones `msegs`."""
@@ -52,7 +54,7 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
         far = {"effect": best, "before": CONTROL if control else "base",
                **how_far(loc, ref, cand_tables[best], {s: case.names(s) for s in report.SETS})}
     doc = report.build_document(name, calibrated_on=calibrated_on or [], calibration=calibration,
-                                control=control, how_far=far,
+                                control=control, how_far=far, stability=stability,
                                 parameters=dict(base_params or {}),
                                 gaps=gaps or {}, localization=loc, ranking=ranking, verdict=verdict,
                                 rule=RULE.format(alpha=0.05, min_delta_chi2=MIN_DELTA_CHI2,
@@ -128,6 +130,13 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
                              [(r.effect, r.parameters, _profiled(r.effect, r.parameters))
                               for r in ranking.itertuples()],
                              columns=["effect", "fitted parameters", "re-calibrated with the effect on"]))))
+        stab = doc.get("stability")
+        if stab:
+            sections.append((f"How sure: {stab['effect']} drawn again", "<p>" + html.escape(
+                stability_sentence(stab)) + " The impact regimes are chaotic in the parameters, so one "
+                "simulated holdout is one draw of the prediction; the rule's bootstrap resamples the "
+                "measured impacts only. The verdict stays the ranking's.</p>" + report._table(
+                    pd.DataFrame(stab["points"]).rename(columns={"relative_change": "changed by"}))))
         before = f"control {CONTROL}" if control else "base"
         figs.append(("How far: gap before and after",
                      figures.gap_figure(out_dir / "gaps.png", ranking, before=before),

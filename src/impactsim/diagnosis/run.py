@@ -29,6 +29,7 @@ from .replicates import replicated
 from .results import Outcome, finish
 from .segmentation import Segmentation
 from .simulation import RIG_FMU, RTOL, BundleRun, FmuSimulator, SimulationError, fmu_defaults
+from .stability import PERTURBATIONS, verdict_stability
 from .stats import sigmas
 
 SimulatorFactory = Callable[[Case], Callable]
@@ -75,14 +76,17 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
              calibrator: Calibrator | None = None,
              reference: Path | None = None, fit: bool = True, max_evaluations: int = 6,
              effects: list[str] | None = None, n_boot: int = 200, progress: bool = True,
-             workers: int = 2, refit_base: bool = True, resume: bool = False) -> Outcome:
+             workers: int = 2, refit_base: bool = True, resume: bool = False,
+             stability: bool = True) -> Outcome:
     """Run the diagnosis of `case_dir` into `out_dir`. `reference`: instead of simulating, compare
     against the measured bundles of another case with the same bundle names (a sanity check of the
     localisation; no ranking then). `refit_base`: candidates re-fit the declared base parameters
     of the fitting bundles' rigs (effects.BASE_REFIT) and are judged against the control that
     re-fits only those. The calibration, the control and each candidate fit are checkpointed in
     `out_dir/checkpoint/` as they finish; `resume`: take the finished ones from there
-    (checkpoint.py; CheckpointError if they were made with other inputs)."""
+    (checkpoint.py; CheckpointError if they were made with other inputs). `stability`: the best
+    candidate's holdout predicted again at its parameters changed by a few parts in 1e5
+    (stability.py; it informs the report and does not change the verdict)."""
     # absolute before anything runs: nothing later may depend on the working directory
     case_dir, out_dir = Path(case_dir).resolve(), Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -169,6 +173,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
 
     ranking = None
     verdict = "none"
+    stab: dict | None = None
     control: dict | None = None
     cand_tables: dict[str, pd.DataFrame] = {}
     csegs: dict[str, dict[str, Segmentation]] = {}
@@ -335,6 +340,28 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             fit_on, _, prof, n_eval = plan(name)
             return n_eval * (len(fit_on) + 7 * len(prof) * len(case.calibrate))
 
+        def stability_of(name: str) -> dict:
+            """stability.py for `name`, ranked as rank_candidates ranks it (alone: its row does
+            not depend on the other candidates)."""
+            eff = EFFECTS[name]
+            hold_on, _ = acting(set(eff.rigs) | refit_rigs, hold)
+            bar = tqdm(total=len(PERTURBATIONS), desc=f"stability of {name}", disable=not progress)
+
+            def predict(p: Mapping[str, float]) -> dict[str, Features]:
+                f = holdout_run({**base_params, eff.flag: 1.0, **p}, hold_on)[1]
+                bar.update(1)
+                return f
+
+            def rank_one(f: Mapping[str, Features]) -> pd.Series:
+                return rank_candidates(measured, base, {name: f}, diagnose=case.diagnose, holdout=hold,
+                                       parameters={name: params[name]}, n_boot=n_boot, sigma=sigma_base,
+                                       control=control["features"] if control else None,
+                                       references={name: refs[name]} if name in refs else None).table.iloc[0]
+            try:
+                return verdict_stability(name, params[name], predict, rank_one, cands[name])
+            finally:
+                bar.close()
+
         refs: dict[str, dict[str, Features]] = {}
         # the costliest fits first, so that no worker idles at the end while one long fit runs
         # alone (the clearance, with two profiled parameters, had started last)
@@ -357,12 +384,19 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
             if control:
                 cand_tables[CONTROL] = localise(measured, control["features"], sigma_base)
                 control["gap"] = {r: gap(cand_tables[CONTROL], case.names(r)) for r in report.SETS}
+            top = str(ranking.effect.iloc[0])
+            if stability and top in cands:
+                try:
+                    stab = stability_of(top)
+                except (SimulationError, ValueError) as e:
+                    missing.append(f"stability of {top} not checked: {e}")
     elif simulate is not None:
         missing.append("candidate effects not fitted (--no-fit)")
     out = finish(out_dir, case.name, case, measured, msegs, loc, ranking, verdict, missing,
                  {base_label: bsegs, **({verdict: csegs[verdict]} if verdict in csegs else {})},
                  gaps=gaps, cand_tables=cand_tables, base_params=base_params,
-                 calibrated_on=calibrated_on, calibration=calibration, control=control)
+                 calibrated_on=calibrated_on, calibration=calibration, control=control,
+                 stability=stab)
     if ckpt is not None:  # the report holds everything now
         ckpt.remove()
     return out

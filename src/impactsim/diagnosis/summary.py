@@ -16,6 +16,7 @@ from .effects import EFFECTS, SIGNATURES
 from .features import DESCRIPTIONS
 from .ranking import failed_parts
 from .segmentation import STATES
+from .stability import stability_sentence
 
 STATE_NAMES = {s: label for s, (label, _) in STATES.items()}
 # a time reads best in the unit that keeps its mantissa between 1 and 1000
@@ -103,6 +104,14 @@ def _before(doc: Mapping[str, Any]) -> str:
             + html.escape(", ".join(doc["control"]["parameters"])) + ") but without the effect.")
 
 
+def _stability(doc: Mapping[str, Any]) -> str:
+    stab = doc.get("stability")
+    ranking = doc.get("ranking") or []
+    if not stab or not ranking or stab.get("effect") != ranking[0]["effect"]:
+        return ""
+    return f"<p>{html.escape(stability_sentence(stab))}</p>"
+
+
 def which_html(doc: Mapping[str, Any]) -> str:
     """The verdict's evidence: what the effect was fitted to, how far the held-out gap shrinks,
     how sure that is; with no verdict, the closest candidate and why it falls short."""
@@ -144,6 +153,7 @@ def which_html(doc: Mapping[str, Any]) -> str:
                     f"{html.escape(r['bundle'])} {_gap(r['gap_before'])} → {_gap(r['gap_after'])}"
                     + (" (unchanged)" if r["gap_before"] == r["gap_after"] > 0 else "") for r in per)
                     + ".</p>")
+        parts.append(_stability(doc))
         close = [r for r in ranking[1:] if r.get("within_margin")]
         parts.append("<p>" + (f"Not to be told apart from it on the {hold}: "
                               f"{html.escape(', '.join(r['effect'] for r in close))}."
@@ -162,6 +172,7 @@ def which_html(doc: Mapping[str, Any]) -> str:
              f"{_gap(best['gap_holdout_after'])})"]
     reasons = why_not(best)
     parts.append(": " + "; ".join(reasons) + ".</p>" if reasons else ".</p>")
+    parts.append(_stability(doc))
     parts.append("<p>What remains is then a difference none of the candidates is: the model's structure "
                  "against the tool's, or an effect outside the vocabulary; the table of discrepancies "
                  "below says where it is.</p>")

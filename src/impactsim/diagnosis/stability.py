@@ -1,0 +1,88 @@
+"""How far the best candidate's result holds when its holdout prediction is drawn again.
+
+Why: the impact regimes are chaotic in the parameters. On the fifth benchmark set's sag case,
+pinned at the truth, a change of the sag by 1e-5 of itself took the holdout reduction from 0.56
+to 0.44 and the 5 % quantile of the credited delta chi² from 13.7 to -3.3, against a threshold
+of 10 (benchmarks/README.md, "How near the truth a verdict holds"). No fit resolves such a
+change, so one simulated holdout is one draw of the prediction, and a verdict that passes the
+rule by a hair on that draw may fail on the next. The bootstrap of the significance rule
+(ranking.py) resamples the measured impacts only, with the simulations fixed, so it cannot show
+this.
+
+The check: the best candidate's fitted parameters (its own and the re-fitted base ones) times
+1 + d for each d of PERTURBATIONS, the holdout bundles simulated again there, and the same rule
+applied to each prediction, with the fitting bundles' features and the candidate's magnitude-0
+reference held. The report gives the spread of the reduction and in how many of the points the
+candidate is significant. It informs and does not decide: the verdict stays the ranking's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .features import Features
+
+PERTURBATIONS = (1e-5, -1e-5, 2e-5, -2e-5)
+KEYS = ("reduction", "delta_chi2", "delta_chi2_signature", "delta_chi2_lower", "significant")
+
+
+def perturbed(parameters: Mapping[str, float], d: float) -> dict[str, float]:
+    """Every value times 1 + d. A value of 0 stays 0: a magnitude at 0 is the base law exactly,
+    and moving it off 0 would switch an effect on rather than redraw the same prediction."""
+    return {k: float(v) * (1.0 + d) for k, v in parameters.items()}
+
+
+def _point(row: pd.Series, d: float) -> dict[str, Any]:
+    out: dict[str, Any] = {"relative_change": d}
+    for k in KEYS:
+        v = row.get(k)
+        out[k] = bool(v) if k == "significant" else (None if v is None or not np.isfinite(v) else float(v))
+    return out
+
+
+def verdict_stability(effect: str, parameters: Mapping[str, float],
+                      predict: Callable[[Mapping[str, float]], Mapping[str, Features]],
+                      rank_one: Callable[[Mapping[str, Features]], pd.Series],
+                      fitted: Mapping[str, Features],
+                      perturbations: Sequence[float] = PERTURBATIONS) -> dict[str, Any]:
+    """The stability record of `effect` (module docstring). `parameters`: its fitted values;
+    `predict(params)`: the holdout features simulated at `params` (bundles its fit acts on);
+    `rank_one(features)`: the ranking row of the candidate with those features for every
+    bundle; `fitted`: its features at the fit (all bundles). The first point is the fit itself
+    (d = 0), ranked the same way, so its numbers are the ranking's."""
+    points = [_point(rank_one(fitted), 0.0)]
+    for d in perturbations:
+        points.append(_point(rank_one({**fitted, **predict(perturbed(parameters, d))}), d))
+    red = [p["reduction"] for p in points if p["reduction"] is not None]
+    q05 = [p["delta_chi2_lower"] for p in points if p["delta_chi2_lower"] is not None]
+    return {"effect": effect, "points": points,
+            "significant_in": sum(p["significant"] for p in points), "of": len(points),
+            "reduction_range": [min(red), max(red)] if red else None,
+            "delta_chi2_lower_range": [min(q05), max(q05)] if q05 else None}
+
+
+def stability_sentence(stab: Mapping[str, Any]) -> str:
+    """The report's words for a stability record."""
+    n, k = stab["of"], stab["significant_in"]
+    d = max(abs(p["relative_change"]) for p in stab["points"])
+    red = stab.get("reduction_range")
+    if not red:
+        spread = "the holdout reduction is undefined"
+    elif f"{red[0]:.2f}" == f"{red[1]:.2f}":
+        spread = f"the holdout reduction stays {red[0]:.2f}"
+    else:
+        spread = f"the holdout reduction ranges {red[0]:.2f}–{red[1]:.2f}"
+    if k == n:
+        holds = f"{stab['effect']} is significant in all {n} predictions"
+    elif k == 0:
+        holds = f"{stab['effect']} is significant in none of the {n} predictions"
+    else:
+        holds = (f"{stab['effect']} is significant in {k} of the {n} predictions: the result is at "
+                 "the edge of the rule")
+    return (f"Predicted again at the fitted parameters changed by up to {d:.0e} of themselves "
+            f"({n - 1} runs beside the fit's own, a change far below what the fit resolves), {spread} "
+            f"and {holds}.")

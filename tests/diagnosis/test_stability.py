@@ -1,0 +1,37 @@
+"""stability.py: the redraw's parameters and the report's words for it. The redraw itself, on a
+smooth simulator and on the project's FMUs, is tested end to end (test_run.py, test_benchmark.py)."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from impactsim.diagnosis.stability import perturbed, stability_sentence, verdict_stability
+
+
+def test_perturbation_scales_every_value_and_keeps_a_zero_magnitude() -> None:
+    p = perturbed({"motor.sag_V_per_kJ": 15.9, "socket.b": 0.0, "bolted_joint:socket.k": 15000.0}, -2e-5)
+    assert p["motor.sag_V_per_kJ"] == pytest.approx(15.9 * (1 - 2e-5), rel=1e-15)
+    assert p["bolted_joint:socket.k"] == pytest.approx(14999.7, rel=1e-15)
+    assert p["socket.b"] == 0.0  # off stays off: a redraw, not another effect
+
+
+def test_record_counts_the_points_and_words_the_edge() -> None:
+    # a prediction whose reduction falls steeply with the change, and a rule that needs 0.5
+    def predict(params):
+        return {"hold": params["x"]}
+
+    def rank_one(f):
+        red = 1.0 - 3e4 * abs(f["hold"] - 1.0)
+        return pd.Series({"reduction": red, "delta_chi2": red, "delta_chi2_signature": red,
+                          "delta_chi2_lower": red, "significant": red >= 0.5})
+
+    stab = verdict_stability("battery_sag", {"x": 1.0}, predict, rank_one, {"hold": 1.0, "fit": 0.0})
+    assert [p["relative_change"] for p in stab["points"]] == [0.0, 1e-5, -1e-5, 2e-5, -2e-5]
+    assert [p["reduction"] for p in stab["points"]] == pytest.approx([1.0, 0.7, 0.7, 0.4, 0.4])
+    assert stab["significant_in"] == 3 and stab["of"] == 5
+    assert stab["reduction_range"] == pytest.approx([0.4, 1.0])
+    words = stability_sentence(stab)
+    assert "3 of the 5" in words and "0.40–1.00" in words and "edge of the rule" in words
+    steady = {**stab, "significant_in": 5, "reduction_range": [0.621, 0.622]}
+    assert "stays 0.62" in stability_sentence(steady) and "all 5" in stability_sentence(steady)
