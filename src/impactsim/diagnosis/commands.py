@@ -35,7 +35,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--boot", type=int, default=200, help="bootstrap replicates of the significance rule")
     p.add_argument("--no-stability", action="store_true",
                    help="skip the best candidate's holdout predicted again at its parameters changed by "
-                        "a few parts in 1e5 (stability.py; about a minute)")
+                        "a few parts in 1e5 (stability.py; four holdout runs)")
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted run into the same --out: the calibration, control and "
                         "candidate fits it finished are taken from OUT/checkpoint (only if case, FMUs, "
