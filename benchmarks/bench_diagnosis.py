@@ -88,6 +88,10 @@ def main(argv: list[str] | None = None) -> int:
                      "ranking": [r["effect"] for r in d["ranking"]],
                      "truth_parameters": answer["parameters"],
                      "truth_fitted": right.get("parameters"),
+                     # the best candidate's holdout drawn again (stability.py), in brief
+                     "stability": {k: d["stability"][k] for k in
+                                   ("effect", "significant_in", "of", "reduction_range")}
+                     if d.get("stability") else None,
                      "gap": d["baseline"]["gap"], "base_parameters": d["baseline"]["parameters"],
                      "generate_s": t_gen, "diagnose_s": t_diag,
                      "missing": d["missing"]})
