@@ -88,9 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         p.error(wrong)
     try:
         scales = [float(x) for x in a.scales.split(",") if x.strip()]
+        if not scales or min(scales) <= 0:
+            raise ValueError(a.scales)
     except ValueError:
-        p.error(f"--scales: expected comma-separated positive numbers, got {a.scales!r}")
-    if not scales or min(scales) <= 0:
         p.error(f"--scales: expected comma-separated positive numbers, got {a.scales!r}")
     # the simulation options name the output folder: runs with other options never mix
     tag = "at_truth" if a.jaw_scatter == 0 else f"at_truth_scatter{a.jaw_scatter:g}x{a.replicates}"

@@ -54,6 +54,11 @@ def _num(x: Any) -> float | None:
     return x if math.isfinite(x) else None
 
 
+def _plain(obj: Any) -> Any:
+    """`obj` as plain JSON values: numpy numbers as floats, NaN and infinities as null."""
+    return json.loads(json.dumps(obj, default=float), parse_constant=lambda c: None)
+
+
 def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mapping[str, float],
                    gaps: Mapping[str, float], localization: pd.DataFrame, ranking: pd.DataFrame | None,
                    verdict: str, rule: str, missing: Sequence[str] = (),
@@ -89,8 +94,7 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
     }
     if calibration:
         # beyond the spec: what the base calibration kept and how far it moved its targets
-        doc["baseline"]["calibration"] = json.loads(json.dumps(calibration, default=float),
-                                                    parse_constant=lambda c: None)
+        doc["baseline"]["calibration"] = _plain(calibration)
     if control:
         # beyond the spec: the base-re-fit-only control that every ranking row's "before" is
         doc["control"] = {"name": "base_refit",
@@ -102,10 +106,10 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                           "gap": {s: _num(control["gap"].get(s)) for s in SETS}}
     if how_far:
         # beyond the spec: "how far", per feature and in total (issue: in the JSON too)
-        doc["how_far"] = json.loads(json.dumps(how_far, default=float), parse_constant=lambda c: None)
+        doc["how_far"] = _plain(how_far)
     if stability:
         # beyond the spec: how far the best candidate's result holds under the regimes' chaos
-        doc["stability"] = json.loads(json.dumps(stability, default=float), parse_constant=lambda c: None)
+        doc["stability"] = _plain(stability)
     if ranking is not None:
         for r in ranking.itertuples():
             doc["ranking"].append({

@@ -105,11 +105,9 @@ def _before(doc: Mapping[str, Any]) -> str:
 
 
 def _stability(doc: Mapping[str, Any]) -> str:
+    # report.validate has made sure that a stability record is the first candidate's
     stab = doc.get("stability")
-    ranking = doc.get("ranking") or []
-    if not stab or not ranking or stab.get("effect") != ranking[0]["effect"]:
-        return ""
-    return f"<p>{html.escape(stability_sentence(stab))}</p>"
+    return f"<p>{html.escape(stability_sentence(stab))}</p>" if stab else ""
 
 
 def which_html(doc: Mapping[str, Any]) -> str:
