@@ -3,8 +3,9 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cksum < pyproject.toml | cut -d' ' -f1)
-SPEED  ?= medium
-JOINT  ?= bolted
+# SPEED and JOINT override configs/system.yaml only when given
+SPEED  ?=
+JOINT  ?=
 JOBS   ?= 2
 
 .PHONY: venv fmus test lint bench bench-diagnosis bench-scatter bench-at-truth bench-tolerance clean simulate validate diagnose
@@ -52,9 +53,10 @@ bench-scatter: fmus
 bench-tolerance: fmus
 	$(BIN)/python benchmarks/bench_tolerance.py --explicit 1e-8
 
-# hammer + JOINT at SPEED (bolted: until 25 kN preload; bar: the 1 s Table 1 test) -> results/<run id>/
+# hammer + JOINT at SPEED (bolted: until 25 kN preload; bar: the 1 s Table 1 test) -> results/<run id>/;
+# without them, the speed and joint of configs/system.yaml
 simulate: fmus
-	$(BIN)/impactsim simulate --speed $(SPEED) --joint $(JOINT)
+	$(BIN)/impactsim simulate $(if $(SPEED),--speed $(SPEED)) $(if $(JOINT),--joint $(JOINT))
 
 # calibrate on medium (Table 1), predict slow and fast, bolted joint -> results/validation/
 validate: fmus

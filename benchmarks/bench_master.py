@@ -24,17 +24,15 @@ import os
 import platform
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from impactsim.master import Connection, Settings, StopCondition, SystemSpec, run
 from impactsim.master.certificate import compare_peaks
+from impactsim.paths import FMUS, REPO
 from impactsim.pulses import detect_pulses
 
-ROOT = Path(__file__).resolve().parents[1]
-FMUS = ROOT / "fmus"
-OUT = ROOT / "benchmarks" / "results" / "master.json"
+OUT = REPO / "benchmarks" / "results" / "master.json"
 TORQUE = "joint.measured_torque"
 STOP = 0.2  # 8 impacts: 2 run-up, 6 full
 CONNECTIONS = [Connection.of("hammer.socket_tau", "joint.drive_tau"),

@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+from impactsim.paths import REPO as ROOT
+
 sys.path.insert(0, str(ROOT / "tests" / "fmu" / "fixtures" / "contact_oscillator"))
 sys.path.insert(0, str(ROOT / "tests" / "fmu"))
 

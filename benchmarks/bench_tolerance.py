@@ -32,9 +32,10 @@ from impactsim.diagnosis.pipeline import bundle_features, simulated_bundle
 from impactsim.diagnosis.run import default_simulator
 from impactsim.diagnosis.stats import sigmas, standard_errors
 from impactsim.measurement import read_case
+from impactsim.paths import REPO, shared_dir
 
 HERE = Path(__file__).resolve().parent
-DEFAULT_CASE = HERE.parents[1] / "shared" / "data" / "examples" / "ex_none"
+DEFAULT_CASE = (shared_dir() or REPO.parent / "shared") / "data" / "examples" / "ex_none"
 METHODS = {0: "automatic", 1: "explicit"}
 
 

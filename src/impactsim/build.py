@@ -17,12 +17,11 @@ from pathlib import Path
 import yaml
 
 from .compiler import compile_model_path
+from .paths import FMUS, MODELICA, PACKAGE
 
-PACKAGE_ROOT = Path(__file__).resolve().parent
-REPO_ROOT = PACKAGE_ROOT.parents[1]
-DEFAULT_LIBRARY = REPO_ROOT / "modelica" / "ImpactWrench"
-DEFAULT_MANIFEST = REPO_ROOT / "modelica" / "fmus.yaml"
-DEFAULT_OUT = REPO_ROOT / "fmus"
+DEFAULT_LIBRARY = MODELICA / "ImpactWrench"
+DEFAULT_MANIFEST = MODELICA / "fmus.yaml"
+DEFAULT_OUT = FMUS
 
 
 class ManifestError(ValueError):
@@ -78,7 +77,7 @@ def input_hash(entry: Entry, library: Path) -> str:
     h = hashlib.sha256(json.dumps(asdict(entry), sort_keys=True).encode())
     _tree_hash(h, library, ("*.mo",))
     for sub in ("compiler", "runtime", "fmu"):
-        _tree_hash(h, PACKAGE_ROOT / sub, ("*.py", "*.c", "*.h"))
+        _tree_hash(h, PACKAGE / sub, ("*.py", "*.c", "*.h"))
     return h.hexdigest()
 
 

@@ -46,7 +46,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from .simulate import SimulationFailed, parse_sets, simulate
 
     try:
-        simulate(args.speed, args.joint, out_dir=Path(args.out), csv=args.csv,
+        simulate(args.speed, args.joint, system=Path(args.system) if args.system else None,
+                 out_dir=Path(args.out), csv=args.csv,
                  progress=not args.no_progress, overrides=parse_sets(args.set or []),
                  resume=args.resume, build_missing=not args.no_build)
     except (ConfigError, SimulationFailed, ValueError) as e:
@@ -83,8 +84,10 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=_cmd_export_ssp)
 
     p = sub.add_parser("simulate", help="run SPEED x JOINT, write results/<run id>/ and a summary")
-    p.add_argument("--speed", default="medium", help="slow | medium | fast")
-    p.add_argument("--joint", default="bolted", help="bolted | bar | hard | soft or a joint FMU path")
+    p.add_argument("--speed", help="slow | medium | fast (default: the system file's speed:)")
+    p.add_argument("--joint", help="bolted | bar | hard | soft or a joint FMU path (default: the "
+                   "system file's fmus: joint: line)")
+    p.add_argument("--system", help="system file (default configs/system.yaml)")
     p.add_argument("--out", default="results", help="results directory")
     p.add_argument("--csv", action="store_true", help="also write the tables as CSV")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",

@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 from collections.abc import Mapping
@@ -140,21 +141,33 @@ def ensure_fmus(paths: Mapping[str, Path], jobs: int = 2) -> dict[str, float | N
     return {}
 
 
-def _load(speed: str, joint: str, params: dict[str, float], build_missing: bool) -> Any:
+def _load(system: Path | None, speed: str | None, joint: str | None, params: dict[str, float],
+          build_missing: bool) -> Any:
+    """The configured system; SPEED and JOINT given here override the system file's. A
+    configuration error stands as it is, unless a manifest FMU it may name is not built yet."""
+    from . import build
     from .config import ConfigError, load_system
 
     try:
-        cfg = load_system(speed=speed, joint=joint, overrides=params or None)
+        cfg = load_system(system, speed=speed, joint=joint, overrides=params or None)
     except ConfigError:
-        if not build_missing:
+        unbuilt = [e.fmu for e in build.load_manifest()
+                   if not (build.DEFAULT_OUT / f"{e.fmu}.fmu").is_file()]
+        if not (build_missing and unbuilt):
             raise
-        from . import build
-
-        build.build_all()  # an FMU the configuration names may not exist yet
-        return load_system(speed=speed, joint=joint, overrides=params or None)
+        build.build_all()
+        return load_system(system, speed=speed, joint=joint, overrides=params or None)
     if build_missing and ensure_fmus(cfg.fmu_paths):
-        cfg = load_system(speed=speed, joint=joint, overrides=params or None)
+        cfg = load_system(system, speed=speed, joint=joint, overrides=params or None)
     return cfg
+
+
+def _joint_label(cfg: Any) -> str:
+    """The joint as run: its preset name, or the file name of a joint FMU given as a path."""
+    name = cfg.meta["presets"]["joint"]
+    from .config.presets import CUSTOM
+
+    return Path(cfg.fmu_paths["joint"]).stem if name == CUSTOM else str(name)
 
 
 def _with_jaw_angle(spec: Any, signals: dict[str, str]) -> tuple[Any, dict[str, str]]:
@@ -231,8 +244,9 @@ def _summary_stats(t: np.ndarray, pulses: pd.DataFrame, cycles: pd.DataFrame
 
 def _run_settings(sim: Mapping[str, Any], params: Mapping[str, Any]) -> dict[str, float]:
     """Check the run keys; FMU parameter values must be numbers."""
-    if "duration" in sim and not (isinstance(sim["duration"], float) and sim["duration"] > 0):
-        raise ValueError(f"duration={sim['duration']!r}: expected a positive number of seconds")
+    d = sim.get("duration")
+    if d is not None and not (isinstance(d, float) and math.isfinite(d) and d > 0):
+        raise ValueError(f"--set duration={d}: expected a finite positive number of seconds")
     if "algorithm" in sim and sim["algorithm"] not in ALGORITHMS:
         raise ValueError(f"algorithm={sim['algorithm']!r}: expected one of {list(ALGORITHMS)}")
     if "certificate" in sim and sim["certificate"] not in ("doubling", "reference"):
@@ -242,17 +256,24 @@ def _run_settings(sim: Mapping[str, Any], params: Mapping[str, Any]) -> dict[str
     if bad:
         raise ValueError(f"parameter value(s) {bad}: expected numbers (FMU parameters, e.g. "
                          f"hammer.jaws.k=3e10; run keys: {list(SIM_KEYS)})")
+    bad = {k: v for k, v in params.items() if not math.isfinite(v)}
+    if bad:
+        raise ValueError(f"--set {', '.join(f'{k}={v}' for k, v in bad.items())}: expected a "
+                         "finite number")
     return {k: float(v) for k, v in params.items()}
 
 
-def simulate(speed: str = "medium", joint: str = "bolted", *, out_dir: Path = Path("results"),
+def simulate(speed: str | None = None, joint: str | None = None, *, out_dir: Path = Path("results"),
              csv: bool = False, progress: bool = True,
              overrides: Mapping[str, float | str] | None = None, resume: bool = False,
-             build_missing: bool = True, plots: bool = True, quiet: bool = False) -> RunSummary:
-    """Run SPEED x JOINT and write `out_dir/<run id>/`. `overrides`: FMU parameters
-    ('hammer.jaws.k': 3e10) and the run keys 'duration' [s], 'algorithm' and 'certificate'
-    ('doubling', default, or 'reference' = strong coupling). With `resume`, an earlier complete
-    run of the same configuration and FMUs is returned instead of running again.
+             build_missing: bool = True, plots: bool = True, quiet: bool = False,
+             system: Path | None = None) -> RunSummary:
+    """Run SPEED x JOINT and write `out_dir/<run id>/`; either left None is the system file's
+    (`system`, default configs/system.yaml: `speed:` and the `joint:` line under `fmus:`).
+    `overrides`: FMU parameters ('hammer.jaws.k': 3e10) and the run keys 'duration' [s],
+    'algorithm' and 'certificate' ('doubling', default, or 'reference' = strong coupling).
+    With `resume`, an earlier complete run of the same configuration and FMUs is returned
+    instead of running again.
     Raises SimulationFailed (with the FMU, time and variable) if the co-simulation fails."""
     from .master import CoSimulationError, run
 
@@ -260,7 +281,8 @@ def simulate(speed: str = "medium", joint: str = "bolted", *, out_dir: Path = Pa
     ov = dict(overrides or {})
     sim = {k: ov.pop(k) for k in SIM_KEYS if k in ov}
     params = _run_settings(sim, ov)
-    cfg = _load(speed, joint, params, build_missing)
+    cfg = _load(system, speed, joint, params, build_missing)
+    speed, joint = cfg.meta["presets"]["speed"], _joint_label(cfg)
     spec = cfg.spec
     upd: dict[str, Any] = {}
     if "duration" in sim:

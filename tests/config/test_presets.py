@@ -90,6 +90,6 @@ def test_relative_paths_fall_back_to_the_repo_root(tmp_path) -> None:
 
 def test_missing_cc2_file(tmp_path) -> None:
     shutil.copy(REPO_ROOT / "configs" / "system.yaml", tmp_path / "system.yaml")
-    with pytest.raises(ConfigError, match="cannot read file") as e:
+    with pytest.raises(ConfigError, match="C&C² file .* does not exist") as e:
         load_system(tmp_path / "system.yaml")
-    assert str(tmp_path / "cc2.yaml") in str(e.value)
+    assert str(tmp_path / "cc2.yaml") in str(e.value) and e.value.key == "cc2"

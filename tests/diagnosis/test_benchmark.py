@@ -1,4 +1,4 @@
-"""The reduced diagnosis benchmark (issue 6: "a few effects + the control, short bundles"): cases
+"""The reduced diagnosis benchmark ("a few effects + the control, short bundles"): cases
 generated with the project's own FMUs, one with the anvil torsion mode withheld and the control,
 each diagnosed blind (calibrated base, three candidates, small budgets) on the bar bundles. The
 full benchmark (all eight effects, full-length bundles) is benchmarks/bench_diagnosis.py."""

@@ -1,5 +1,6 @@
 """The diagnose command end to end where it needs no simulation: the example cases against each
-other (reference mode), and partial reports for broken cases."""
+other (reference mode), and partial reports where a step cannot be done (bad input stops the
+run before it starts: test_inputs.py)."""
 
 from __future__ import annotations
 
@@ -36,15 +37,6 @@ def test_reference_mode_locates_the_bolted_joint(tmp_path: Path, examples: Path)
     assert (tmp_path / "out" / "heatmap.png").exists()
 
 
-def test_missing_bundle_gives_a_partial_report(tmp_path: Path, examples: Path) -> None:
-    case = small_case(tmp_path, examples)
-    shutil.rmtree(case / "bj_fast")
-    o = diagnose(case, tmp_path / "out", simulator_factory=None, progress=False)
-    d = json.loads(o.json_path.read_text())
-    assert d["status"] == "partial" and "bj_fast" in d["missing"][0] and "no folder" in d["missing"][0]
-    assert "Partial report" in o.html_path.read_text()
-
-
 def small_case(tmp_path: Path, examples: Path) -> Path:
     """Two bundles of ex_none: enough for a case, quick to read."""
     case = tmp_path / "case"
@@ -60,6 +52,9 @@ def test_bundle_without_preload_is_reported(tmp_path: Path, examples: Path) -> N
     csv = case / "bj_fast" / "signals.csv"
     lines = csv.read_text().splitlines()
     csv.write_text("\n".join(",".join(line.split(",")[:2]) for line in lines) + "\n")
+    meta = case / "bj_fast" / "meta.yaml"  # a record without preload, declared as such
+    meta.write_text("".join(line for line in meta.read_text().splitlines(keepends=True)
+                            if "preload_N" not in line and "thread_torque_Nm" not in line))
     o = diagnose(case, tmp_path / "out", simulator_factory=None, progress=False)
     assert any("bj_fast" in m and "preload_N" in m for m in o.missing)
     assert any("no simulator" in m for m in o.missing)

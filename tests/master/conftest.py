@@ -1,4 +1,4 @@
-"""Builds the test FMUs of `models/MasterTests` once per session (about 0.5 s each)."""
+"""Builds the test FMUs of `models/MasterTests` once per test run (about 0.5 s each)."""
 
 from __future__ import annotations
 

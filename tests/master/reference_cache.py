@@ -1,5 +1,5 @@
 """Strong-coupling reference runs, computed once and shared by the pytest-xdist workers and by
-later sessions: the hammer + bar reference takes ~20 s (one ODE of 17 states integrated by scipy
+later runs: the hammer + bar reference takes ~20 s (one ODE of 17 states integrated by scipy
 with event location), far more than the runs checked against it.
 
 The cache key is the SHA-256 of the FMU files, of every source file of impactsim.master and of

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from impactsim.errors import InputErrors
 from impactsim.measurement import MeasurementError, read_case
 
 from .test_bundle import make
@@ -43,9 +44,10 @@ def test_good_case(tmp_path: Path) -> None:
     (CASE.replace("holdout: [c]", "holdout: [c, d]"), "'d' is listed but there is no folder"),
 ])
 def test_structural_errors(tmp_path: Path, text: str, match: str) -> None:
-    with pytest.raises(MeasurementError, match=match) as e:
+    with pytest.raises(InputErrors, match=match) as e:
         read_case(make_case(tmp_path, text))
-    assert e.value.file.name == "case.yaml"
+    (err,) = e.value.errors
+    assert isinstance(err, MeasurementError) and err.file.name == "case.yaml"
 
 
 @pytest.mark.parametrize("text,key,line,match", [
@@ -58,16 +60,32 @@ def test_structural_errors(tmp_path: Path, text: str, match: str) -> None:
 ])
 def test_errors_name_line_and_key(tmp_path: Path, text: str, key: str, line: int,
                                   match: str) -> None:
-    with pytest.raises(MeasurementError, match=match) as e:
+    with pytest.raises(InputErrors, match=match) as e:
         read_case(make_case(tmp_path, text))
-    assert (e.value.key, e.value.line, e.value.file.name) == (key, line, "case.yaml")
-    assert str(e.value).startswith(f"{e.value.file}:{line}, key '{key}': ")
+    (err,) = e.value.errors
+    assert (err.key, err.line, err.file.name) == (key, line, "case.yaml")
+    assert str(err).startswith(f"{err.file}:{line}, key '{key}': ")
 
 
-def test_bad_bundle_raises_or_is_collected(tmp_path: Path) -> None:
+def test_every_structural_problem_is_reported_at_once(tmp_path: Path) -> None:
+    text = CASE.replace("holdout: [c]", "holdout: [a, d]").replace("diagnose: [b]", "diagnose: [e]")
+    with pytest.raises(InputErrors) as e:
+        read_case(make_case(tmp_path, text))
+    found = " | ".join(e.value.problems)
+    for what in ("'e' is listed but", "'a' is listed in both", "'d' is listed but",
+                 "['b', 'c'] are in no list"):
+        assert what in found
+    assert len(e.value.problems) == 4 and str(e.value).startswith(f"case {tmp_path / 'case'}: 4 problems")
+
+
+def test_every_bad_bundle_is_reported_or_left_out_on_request(tmp_path: Path) -> None:
     case = make_case(tmp_path)
     (case / "b" / "meta.yaml").write_text("format: impact-measurement/1\nrig: hopkinson_bar\n")
-    with pytest.raises(MeasurementError, match="key 'speed'"):
+    (case / "c" / "signals.csv").write_text("time_s,torque_Nm\n0,1\n0.001,nan\n")
+    with pytest.raises(InputErrors) as e:
         read_case(case)
-    c = read_case(case, errors="collect")
-    assert set(c.bundles) == {"a", "c"} and "speed" in c.errors["b"]
+    b, c = e.value.errors
+    assert b.file == case / "b" / "meta.yaml" and b.key == "speed"
+    assert c.file == case / "c" / "signals.csv" and (c.row, c.column) == (3, "torque_Nm")
+    kept = read_case(case, skip_bad_bundles=True)
+    assert set(kept.bundles) == {"a"} and "speed" in kept.errors["b"] and "NaN" in kept.errors["c"]

@@ -22,7 +22,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from impactsim.build import DEFAULT_LIBRARY, DEFAULT_MANIFEST, DEFAULT_OUT, REPO_ROOT, build_all
+from impactsim.build import DEFAULT_LIBRARY, DEFAULT_MANIFEST, DEFAULT_OUT, build_all
+from impactsim.paths import REPO as REPO_ROOT
 
 TEST_PACKAGE = Path(__file__).parent / "models" / "ImpactWrenchTests"
 WORK = REPO_ROOT / "build" / "model_tests"

@@ -8,13 +8,15 @@ import sys
 from pathlib import Path
 
 from ..atomic import write_text
+from ..measurement import MeasurementError
+from ..paths import RESULTS
 from .config import ConfigError, load_config
-from .engine import REPO, EngineError
+from .engine import EngineError
 from .execution import CheckpointError, Runner, _json_safe
 from .reference import ReferenceError, bundle_targets, table1_targets
 from .steps import calibrate, signature
 
-ERRORS = (ConfigError, ReferenceError, CheckpointError, EngineError, KeyError)
+ERRORS = (ConfigError, ReferenceError, CheckpointError, EngineError, KeyError, MeasurementError)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -34,12 +36,12 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--speed", default="medium", choices=("slow", "medium", "fast"),
                    help="Table 1 row to calibrate on (ignored with --bundle)")
     p.add_argument("--bundle", type=Path, help="measurement bundle folder (impact-measurement/1)")
-    p.add_argument("--out", type=Path, default=REPO / "results" / "calibration")
+    p.add_argument("--out", type=Path, default=RESULTS / "calibration")
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("validate", help="calibrate on medium, predict slow and fast, compare with Table 1")
     _common(p)
-    p.add_argument("--out", type=Path, default=REPO / "results" / "validation")
+    p.add_argument("--out", type=Path, default=RESULTS / "validation")
     p.add_argument("--prediction-runs", type=int, default=30, help="Monte-Carlo runs per speed")
     p.add_argument("--no-bolted", action="store_true", help="skip the bolted-joint run")
     p.set_defaults(func=cmd_validate)

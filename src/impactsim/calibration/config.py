@@ -9,7 +9,8 @@ from pydantic import BaseModel, Field
 
 from ..config.errors import ConfigError as SchemaError
 from ..config.schema import load_yaml_model
-from .engine import REPO, FmuEngine
+from ..paths import REPO
+from .engine import FmuEngine
 from .problem import ParamSpec
 
 DEFAULT_CONFIG = Path(__file__).with_name("calibration.yaml")

@@ -18,10 +18,10 @@ import numpy as np
 import pandas as pd
 
 from ..cs_recording import extracted, record_cs
+from ..paths import FMUS
 from ..pulses import detect_pulses
 from .features import MeasurementChain, main_impacts, state_features
 
-REPO = Path(__file__).resolve().parents[3]
 SPEED_RPM = {"slow": 10000.0, "medium": 12000.0, "fast": 16000.0}
 HAMMER_OUTPUTS = ["measured_torque", "motor_speed", "hammer_speed", "anvil_speed", "hammer_travel",
                   "engagement", "top_force", "spring_force"]
@@ -53,7 +53,7 @@ class FmuEngine:
     `seed_parameter`: FMU parameter that seeds the model's own per-cycle scatter draws (if the
     FMU has one); `measurement`: the chain (filter, sampling, noise) the measured data went
     through, applied to the simulated torque so both sides are detected alike."""
-    fmu: Path = REPO / "fmus" / "HammerOnBar.fmu"
+    fmu: Path = FMUS / "HammerOnBar.fmu"
     t_settle: float = 0.15
     output_interval: float = 2e-5
     rtol: float | None = 1e-8

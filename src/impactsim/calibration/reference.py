@@ -12,16 +12,16 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
-import yaml
 from pydantic import BaseModel, Field
 
 from ..config.errors import ConfigError as SchemaError
 from ..config.schema import load_yaml_model
+from ..measurement import read_bundle
+from ..paths import CONFIGS
 from ..pulses import detect_pulses
 from .features import main_impacts
 
-REPO = Path(__file__).resolve().parents[3]
-TABLE1 = REPO / "configs" / "table1.yaml"
+TABLE1 = CONFIGS / "table1.yaml"
 SPEEDS = ("slow", "medium", "fast")
 
 
@@ -95,31 +95,11 @@ def table1_targets(speed: str, table: Table1 | None = None, *, use_width: bool =
 
 
 def read_signals(bundle: Path) -> tuple[dict, pd.DataFrame]:
-    """meta.yaml + signals.csv of a measurement bundle. Uses the diagnosis helper's reader when
-    it exists (`impactsim.measurement.read_bundle`), else a minimal reader with the same checks
-    this module relies on."""
-    try:
-        from ..measurement import read_bundle  # type: ignore[attr-defined]
-    except ImportError:
-        read_bundle = None
-    if read_bundle is not None:
-        b = read_bundle(Path(bundle))
-        meta = b.meta if isinstance(b.meta, dict) else b.meta.model_dump()
-        return meta, b.data
-    bundle = Path(bundle)
-    meta_file, csv = bundle / "meta.yaml", bundle / "signals.csv"
-    try:
-        meta = yaml.safe_load(meta_file.read_text())
-        data = pd.read_csv(csv)
-    except (OSError, yaml.YAMLError, pd.errors.ParserError) as e:
-        raise ReferenceError(f"{bundle}: cannot read bundle: {e}") from e
-    for key in ("format", "rig", "speed", "sample_rate_hz"):
-        if key not in (meta or {}):
-            raise ReferenceError(f"{meta_file}: missing required key '{key}'")
-    for col in ("time_s", "torque_Nm"):
-        if col not in data.columns:
-            raise ReferenceError(f"{csv}: missing required column '{col}'")
-    return meta, data
+    """meta.yaml (as a dict) and the known signals of a measurement bundle, read by the
+    project's one bundle reader (`impactsim.measurement.read_bundle`, MeasurementError on bad
+    input)."""
+    b = read_bundle(Path(bundle))
+    return b.meta.model_dump(), b.data
 
 
 def bundle_pulses(bundle: Path, *, t_min: float = 0.0) -> tuple[dict, pd.DataFrame]:

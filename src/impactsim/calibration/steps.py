@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from ..paths import REPO
 from .config import CalibrationConfig
-from .engine import REPO
 from .execution import Runner
 from .features import FEATURE_STATES
 from .lsq import fit, identifiability, jacobian

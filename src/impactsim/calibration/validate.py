@@ -16,18 +16,20 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..atomic import save_figure, write_text  # noqa: E402
+from ..paths import FMUS, RESULTS  # noqa: E402
 from .config import CalibrationConfig  # noqa: E402
-from .engine import REPO, FmuEngine  # noqa: E402
+from .engine import FmuEngine  # noqa: E402
 from .execution import Runner, _json_safe  # noqa: E402
 from .features import main_impacts  # noqa: E402
 from .reference import SPEEDS, Table1, load_table1, table1_targets  # noqa: E402
 from .scatter import DRAW, fmu_params_for_seed, monte_carlo  # noqa: E402
 from .steps import calibrate, signature  # noqa: E402
 
-# issue 5 floors: relative deviation of the simulated from the measured value
-FLOORS = {"medium": {"mean": 0.02, "std": 0.15}, "slow": {"mean": 0.05, "std": 0.25},
+# the largest relative deviation of the simulated from the measured Table 1 value that counts
+# as a match, per speed (the model is calibrated on medium, so medium is held tighter)
+MATCH_TOLERANCE = {"medium": {"mean": 0.02, "std": 0.15}, "slow": {"mean": 0.05, "std": 0.25},
           "fast": {"mean": 0.05, "std": 0.25}}
-OUT = REPO / "results" / "validation"
+OUT = RESULTS / "validation"
 
 
 def compare(speed: str, peaks: np.ndarray, table: Table1) -> dict[str, Any]:
@@ -35,10 +37,10 @@ def compare(speed: str, peaks: np.ndarray, table: Table1) -> dict[str, Any]:
     mean = float(peaks.mean()) if peaks.size else math.nan
     std = float(peaks.std(ddof=1)) if peaks.size > 1 else math.nan
     dm, ds = (mean - row.mean) / row.mean, (std - row.std) / row.std
-    fl = FLOORS[speed]
+    fl = MATCH_TOLERANCE[speed]
     return {"speed": speed, "paper": {"n": row.n_impacts, "mean": row.mean, "std": row.std},
             "simulated": {"n": int(peaks.size), "mean": mean, "std": std},
-            "rel_error": {"mean": dm, "std": ds}, "floor": fl,
+            "rel_error": {"mean": dm, "std": ds}, "tolerance": fl,
             "pass": {"mean": bool(abs(dm) <= fl["mean"]), "std": bool(abs(ds) <= fl["std"])}}
 
 
@@ -61,7 +63,7 @@ def plot_speed(speed: str, peaks: np.ndarray, cmp: dict[str, Any], path: Path) -
 
 def bolted_joint(values: dict[str, float], out: Path, duration: float = 0.8) -> dict[str, Any]:
     """HammerOnBoltedJoint.fmu at medium with the calibrated tool parameters."""
-    eng = FmuEngine(fmu=REPO / "fmus" / "HammerOnBoltedJoint.fmu", t_settle=0.0)
+    eng = FmuEngine(fmu=FMUS / "HammerOnBoltedJoint.fmu", t_settle=0.0)
     known = eng.parameters()
     params = {k: v for k, v in fmu_params_for_seed(values, None).items() if k in known}
     res = eng.simulate(params, "medium", duration, None, ["preload", "thread_torque", "measured_torque"])
@@ -142,7 +144,7 @@ def validate(cfg: CalibrationConfig, *, out: Path = OUT, scheduler: str = "local
 
 def table_text(summary: dict[str, Any]) -> str:
     lines = [f"{'speed':<7} {'paper mean±std (n)':<24} {'simulated mean±std (n)':<26} "
-             f"{'d mean':>8} {'d std':>8}  floors"]
+             f"{'d mean':>8} {'d std':>8}  within tolerance"]
     for speed in SPEEDS:
         c = summary["speeds"][speed]
         p, s, e = c["paper"], c["simulated"], c["rel_error"]

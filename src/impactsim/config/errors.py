@@ -8,6 +8,8 @@ import difflib
 from collections.abc import Iterable
 from pathlib import Path
 
+from ..errors import plain_numbers
+
 
 class ConfigError(ValueError):
     """Invalid configuration, raised on load before anything runs."""
@@ -17,7 +19,7 @@ class ConfigError(ValueError):
         self.file = None if file is None else str(file)
         self.key = key
         self.line = line
-        self.detail = message
+        self.detail = message = plain_numbers(message)
         where = self.file or "<config>"
         if line is not None:
             where += f":{line}"

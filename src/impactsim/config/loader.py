@@ -202,6 +202,8 @@ def load_system(system_file: Path | None = None, *, speed: str | None = None,
         None if cfg.cc2 is None else resolve_path(cfg.cc2, sys_path.parent))
     key_elements: list[KeyElement] = []
     effects: dict[str, bool] = {}
+    if cc2_path is not None and cc2_file is None and not cc2_path.is_file():
+        raise doc.error(("cc2",), f"C&C² file {cc2_path} does not exist")
     if cc2_path is not None:
         cdoc = read_yaml(cc2_path)
         key_elements, effects = apply_cc2(cdoc, parse_doc(cdoc, Cc2File),

@@ -1,7 +1,8 @@
 """Parameter values going into the FMUs, checked against the modelDescription as they are
 collected: the variable exists and is a parameter, the value fits its type, the unit is the
 FMU's or convertible to it. Later assignments win (cc2 < presets < overrides); each keeps a
-record of where it came from and of the value and unit as written."""
+record of where it came from and of the value and unit as written. A value must be finite and
+within the variable's declared min/max."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from typing import Any
 from impactsim.master.spec import split_ref
 
 from .errors import ConfigError
-from .validate import FmuInfo, check_causality, to_fmu_unit, variable
+from .validate import FmuInfo, check_causality, check_value, to_fmu_unit, variable
 
 Fail = Callable[[str], Exception]
 
@@ -56,6 +57,7 @@ class ParameterSet:
             raise fail(f"'{ref}' is {v.type}: expected a number, got {value!r}")
         else:
             fmu_value, rec = to_fmu_unit(v, inst, float(value), unit, fail)
+            check_value(v, inst, float(fmu_value), fail)
             if v.type in ("Integer", "Int32", "Enumeration") and fmu_value != int(fmu_value):
                 raise fail(f"'{ref}' is {v.type}: expected an integer, got {value!r}")
         rec["origin"] = origin

@@ -5,11 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..paths import CONFIGS, REPO
 from .schema import JointPreset, SystemFile
 from .yamlio import YamlDoc
 
-REPO_ROOT = Path(__file__).resolve().parents[3]
-DEFAULT_SYSTEM = REPO_ROOT / "configs" / "system.yaml"
+REPO_ROOT = REPO
+DEFAULT_SYSTEM = CONFIGS / "system.yaml"
 CUSTOM = "custom"
 
 

@@ -20,7 +20,7 @@ STATES = ("1", "2", "3a", "3b", "3c", "4", "5", "6a", "6b")
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)  # every number finite
 
 
 # ---- system file ---------------------------------------------------------------------------

@@ -4,6 +4,7 @@ configured one (converted if needed). Also the interface every joint FMU must of
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
@@ -30,6 +31,8 @@ class Variable:
     type: str
     unit: str | None
     start: str | None
+    min: float | None = None  # declared bounds (modelDescription min/max), in the FMU's unit
+    max: float | None = None
 
 
 @dataclass(frozen=True)
@@ -52,9 +55,29 @@ def _read(path: Path, mtime: float) -> FmuInfo:
     for v in md.modelVariables:
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
         variables[v.name] = Variable(v.name, v.causality, v.variability, v.type, unit or None,
-                                     None if v.start is None else str(v.start))
+                                     None if v.start is None else str(v.start),
+                                     _bound(v.min), _bound(v.max))
     return FmuInfo(path, md.modelName, md.fmiVersion, variables, md.coSimulation is not None,
                    md.modelExchange is not None)
+
+
+def _bound(text: object) -> float | None:
+    try:
+        return None if text is None else float(text)
+    except (TypeError, ValueError):  # an enumeration's or string's bound: not a number to check
+        return None
+
+
+def check_value(v: Variable, instance: str, value: float, fail: Fail) -> None:
+    """A value given to an FMU variable must be finite and within its declared min/max."""
+    ref = f"{instance}.{v.name}"
+    if not math.isfinite(value):
+        raise fail(f"'{ref}' = {value}: expected a finite number")
+    unit = f" {v.unit}" if v.unit else ""
+    if v.min is not None and value < v.min:
+        raise fail(f"'{ref}' = {value:g}{unit} is below its minimum {v.min:g}{unit} (modelDescription)")
+    if v.max is not None and value > v.max:
+        raise fail(f"'{ref}' = {value:g}{unit} is above its maximum {v.max:g}{unit} (modelDescription)")
 
 
 def fmu_info(path: Path) -> FmuInfo:

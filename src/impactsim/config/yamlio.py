@@ -60,9 +60,14 @@ def _walk(node: yaml.Node, key: KeyPath, lines: dict[KeyPath, int], path: Path) 
 
 def read_yaml(path: Path) -> YamlDoc:
     try:
-        text = path.read_text()
+        data = path.read_bytes()
     except OSError as e:
         raise ConfigError(path, None, f"cannot read file: {e.strerror or e}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(path, None, f"not UTF-8 text: byte {data[e.start]:#04x} at offset "
+                          f"{e.start}", data[:e.start].count(b"\n") + 1) from None
     try:
         # one parse for both the data and the key lines (libyaml when available)
         loader = _Loader(text)

@@ -7,6 +7,8 @@ import sys
 from functools import partial
 from pathlib import Path
 
+from ..errors import InputErrors
+from ..runs import record_failure
 from .effects import EFFECTS
 from .simulation import RTOL, rtol_error
 
@@ -40,8 +42,21 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    help="continue an interrupted run into the same --out: the calibration, control and "
                         "candidate fits it finished are taken from OUT/checkpoint (only if case, FMUs, "
                         "options and code are unchanged); without it a new run starts afresh")
+    p.add_argument("--skip-bad-bundles", action="store_true",
+                   help="leave unreadable bundles out and diagnose with the rest (the report names "
+                        "them on its first line); without it any unreadable bundle stops the run "
+                        "before it simulates anything")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_diagnose)
+
+
+def failure_record(out: Path, error: BaseException, options: dict) -> Path:
+    """`<out's folder>/failed/<out's name>.json`: a diagnosis that fails leaves this record and
+    nothing in `out` (as `impactsim simulate` leaves `results/failed/<run id>.json`)."""
+    out = out.resolve()
+    return record_failure(out.parent, out.name, error,
+                          {"command": "diagnose", "options": {k: v for k, v in options.items()
+                                                              if k != "func"}})
 
 
 def _diagnose(args: argparse.Namespace) -> int:
@@ -73,10 +88,14 @@ def _diagnose(args: argparse.Namespace) -> int:
                      calibrator=None if args.no_calibrate else BaseCalibrator(
                          max_nfev=args.calibration_evaluations, progress=not args.no_progress),
                      n_boot=args.boot, progress=not args.no_progress, simulator_factory=factory,
-                     resume=args.resume, stability=not args.no_stability)
-    except (ReportError, CheckpointError, OSError) as e:
-        print(f"error: {e}", file=sys.stderr)
+                     resume=args.resume, stability=not args.no_stability,
+                     skip_bad_bundles=args.skip_bad_bundles)
+    except (InputErrors, ReportError, CheckpointError, OSError) as e:
+        record = failure_record(Path(args.out), e, vars(args))
+        print(f"error: {e}\nno diagnosis written; error recorded in {record}", file=sys.stderr)
         return 2
+    for bundle, why in o.doc["left_out"].items():
+        print(f"left out (--skip-bad-bundles): {bundle}: {why}", file=sys.stderr)
     print(f"verdict: {o.doc['verdict']}  (gap {o.doc['baseline']['gap']})")
     print(f"wrote {o.json_path} and {o.html_path}")
     for m in o.missing:

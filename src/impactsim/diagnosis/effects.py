@@ -72,9 +72,9 @@ BASE_REFIT: dict[str, dict[str, tuple[float, float]]] = {
 # at 1e-5 than at 3e-5 (16 s instead of 2.5 s per bolted bundle): one such corner of the
 # control's grid, inherited by every candidate, doubled a whole diagnosis. Since the runtime
 # takes RODAS4 steps while stiff (runtime/README.md), a 0.59 s bolted run costs 3.1 s at 3e-5
-# and 3.5 s at 1e-5 (7.2 s at 3e-5 before). Tried at 1e-5 (benchmarks/README.md, session of
-# 2026-12-22): the examples' control left this bound for socket.k's upper one, and on
-# ex_stribeck the thread friction rising with preload came within the margin of Stribeck: kept
+# and 3.5 s at 1e-5. Tried at 1e-5 (benchmarks/README.md): the examples' control left this
+# bound for socket.k's upper one, and on ex_stribeck the thread friction rising with preload
+# came within the margin of Stribeck: kept
 CONTROL = "base_refit"
 
 def refit_space(rigs: set[str], base: Mapping[str, float], defaults: Mapping[str, float]

@@ -65,13 +65,15 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                    calibration: Mapping[str, Any] | None = None,
                    control: Mapping[str, Any] | None = None,
                    how_far: Mapping[str, Any] | None = None,
-                   stability: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                   stability: Mapping[str, Any] | None = None,
+                   left_out: Mapping[str, str] | None = None) -> dict[str, Any]:
     """The `impact-diagnosis/1` document. Besides the spec's fields it carries
     `significance_rule`, `gap_definition`, `status` ("complete"/"partial") and `missing`
     (what could not be done), so a partial report says what is missing, `how_far`: the
     best candidate's gap before and after per feature and bundle set (how_far.py), and
     `stability`: the best candidate's result with its holdout prediction drawn again
-    (stability.py)."""
+    (stability.py), and `left_out`: the unreadable bundles the user chose to leave out
+    (`--skip-bad-bundles`), bundle -> why (the report is then partial)."""
     loc = localization[localization.z.notna()] if len(localization) else localization
     doc: dict[str, Any] = {
         "format": FORMAT,
@@ -89,8 +91,9 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
         "verdict": verdict,
         "significance_rule": rule,
         "gap_definition": GAP_DEFINITION,
-        "status": "partial" if missing else "complete",
+        "status": "partial" if missing or left_out else "complete",
         "missing": list(missing),
+        "left_out": dict(left_out or {}),
     }
     if calibration:
         # beyond the spec: what the base calibration kept and how far it moved its targets
@@ -268,8 +271,14 @@ def write_html(path: Path, doc: Mapping[str, Any], *, sections: Sequence[tuple[s
             f"(key element {html.escape(EFFECTS[v].key_element)})")
     parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Diagnosis {html.escape(doc['case'])}"
              f"</title><style>{CSS}</style></head><body>",
-             f"<h1>Sim-to-real gap diagnosis: case {html.escape(doc['case'])}</h1>",
-             f"<p class=verdict>Verdict: <b>{html.escape(v)}</b> — {what}.</p>"]
+             f"<h1>Sim-to-real gap diagnosis: case {html.escape(doc['case'])}</h1>"]
+    if doc.get("left_out"):
+        items = "".join(f"<li><b>{html.escape(b)}</b>: {html.escape(why)}</li>"
+                        for b, why in doc["left_out"].items())
+        parts.append(f"<div class=warn><b>Bundles left out (--skip-bad-bundles):</b> "
+                     f"{html.escape(', '.join(doc['left_out']))}, unreadable; the diagnosis ran "
+                     f"without them.<ul>{items}</ul></div>")
+    parts += [f"<p class=verdict>Verdict: <b>{html.escape(v)}</b> — {what}.</p>"]
     if doc.get("missing"):
         items = "".join(f"<li>{html.escape(m)}</li>" for m in doc["missing"])
         parts.append(f"<div class=warn><b>Partial report.</b> Not done:<ul>{items}</ul></div>")

@@ -41,10 +41,11 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
            cand_tables: Mapping[str, pd.DataFrame] | None = None,
            base_params: Mapping[str, float] | None = None, calibrated_on: list[str] | None = None,
            calibration: Mapping | None = None, control: Mapping | None = None,
-           stability: Mapping | None = None) -> Outcome:
+           stability: Mapping | None = None, left_out: Mapping[str, str] | None = None) -> Outcome:
     """Write `diagnosis.json` (validated), `report.html`, its figures and the CSV tables of
     what run.py found into `out_dir`; `simsegs` are the simulated segmentations the signal
-    figure shows beside the measured ones `msegs`."""
+    figure shows beside the measured ones `msegs`; `left_out`: the unreadable bundles the user
+    chose to leave out (bundle -> why), named on the report's first line."""
     control = control if control and "gap" in control else None
     best = str(ranking.effect.iloc[0]) if ranking is not None and len(ranking) else None
     far = None
@@ -61,7 +62,7 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
                                                 min_fraction=MIN_FRACTION) + (
                                     f"; gaps before and reductions are relative to the control "
                                     f"{CONTROL} (the same base re-fit without an effect)" if control else ""),
-                                missing=missing)
+                                missing=missing, left_out=left_out)
     jpath = report.write_json(doc, out_dir / "diagnosis.json")
     figs, sections = [], []
     if case is not None:

@@ -1,6 +1,7 @@
 """`impactsim diagnose CASE_DIR --out OUT_DIR`: read the case, locate the gap, rank the candidate
-effects, write diagnosis.json + report.html. Every step that cannot be done (unreadable bundle,
-missing columns, failing simulation, no fitting) is listed in the report instead of aborting it.
+effects, write diagnosis.json + report.html. Input the tool cannot read stops the run before
+anything is simulated (inputs.py); a later step that cannot be done (a failing calibration or
+simulation, no fitting) is listed in the report, which is then marked partial.
 """
 
 from __future__ import annotations
@@ -14,13 +15,13 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from ..measurement import MeasurementError, read_case
 from ..measurement.case import Case
 from . import report
 from .checkpoint import Checkpoint, signature
 from .effects import CONTROL, EFFECTS, refit_space
 from .features import Features
 from .fit import fit_effect
+from .inputs import read_inputs
 from .localisation import gap, localise
 from .pipeline import SIGNALS, bundle_features, simulated_bundle
 from .progress import FitProgress
@@ -77,7 +78,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
              reference: Path | None = None, fit: bool = True, max_evaluations: int = 6,
              effects: list[str] | None = None, n_boot: int = 200, progress: bool = True,
              workers: int = 2, refit_base: bool = True, resume: bool = False,
-             stability: bool = True) -> Outcome:
+             stability: bool = True, skip_bad_bundles: bool = False) -> Outcome:
     """Run the diagnosis of `case_dir` into `out_dir`. `reference`: instead of simulating, compare
     against the measured bundles of another case with the same bundle names (a sanity check of the
     localisation; no ranking then). `refit_base`: candidates re-fit the declared base parameters
@@ -86,26 +87,16 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     `out_dir/checkpoint/` as they finish; `resume`: take the finished ones from there
     (checkpoint.py; CheckpointError if they were made with other inputs). `stability`: the best
     candidate's holdout predicted again at its parameters changed by a few parts in 1e5
-    (stability.py; it informs the report and does not change the verdict)."""
+    (stability.py; it informs the report and does not change the verdict). The case is read
+    and every measured bundle's features computed before anything else (inputs.py): a case with
+    any unreadable bundle raises `InputErrors` and nothing is written, unless
+    `skip_bad_bundles`, which leaves those bundles out and names them first in the report."""
     # absolute before anything runs: nothing later may depend on the working directory
     case_dir, out_dir = Path(case_dir).resolve(), Path(out_dir).resolve()
-    out_dir.mkdir(parents=True, exist_ok=True)
-    missing: list[str] = []
-    try:
-        case = read_case(case_dir, errors="collect")
-    except MeasurementError as e:
-        return finish(out_dir, case_dir.resolve().name, None, {}, {}, pd.DataFrame(columns=["bundle", "z"]),
-                      None, "none", [f"case not readable: {e}"], {})
-    for name, err in case.errors.items():
-        missing.append(f"bundle {name} not usable: {err}")
-    measured: dict[str, Features] = {}
-    msegs: dict[str, Segmentation] = {}
-    for name, b in tqdm(case.bundles.items(), desc="measured features", disable=not progress):
-        try:
-            msegs[name], measured[name] = bundle_features(b)
-            missing += [f"bundle {name}: {n}" for n in msegs[name].notes]
-        except ValueError as e:
-            missing.append(f"bundle {name}: features not computable: {e}")
+    inputs = read_inputs(case_dir, reference=Path(reference).resolve() if reference else None,
+                         skip_bad_bundles=skip_bad_bundles, progress=progress)
+    case, measured, msegs = inputs.case, inputs.measured, inputs.segmentations
+    missing: list[str] = list(inputs.notes)
     metas = {n: b.meta for n, b in case.bundles.items()}
     noise = noise_levels(case)
 
@@ -117,8 +108,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     base_params: dict[str, float] = {}
     calibrated_on: list[str] = []
     calibration: dict = {}
-    if reference is not None:
-        ref = read_case(reference, errors="collect")
+    if inputs.reference is not None:
+        ref = inputs.reference
         for name, b in ref.bundles.items():
             if name in measured:
                 bsegs[name], base[name] = bundle_features(b)
@@ -396,7 +387,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                  {base_label: bsegs, **({verdict: csegs[verdict]} if verdict in csegs else {})},
                  gaps=gaps, cand_tables=cand_tables, base_params=base_params,
                  calibrated_on=calibrated_on, calibration=calibration, control=control,
-                 stability=stab)
+                 stability=stab, left_out=inputs.left_out)
     if ckpt is not None:  # the report holds everything now
         ckpt.remove()
     return out

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from ..cs_recording import StopAt, extracted, record_cs
+from ..paths import FMUS
 
-REPO = Path(__file__).resolve().parents[3]
 # the FMU solver's relative tolerance: `make bench-tolerance` compares the features it gives
 # with tighter runs in units of the diagnosis' sigma (README)
 RTOL = 1e-8
@@ -40,7 +40,7 @@ def rtol_error(rtol: float) -> str | None:
 
 def fmu_defaults(rig: str, fmu_dir: Path | None = None) -> dict[str, float]:
     """Start values of the numeric parameters of a rig's FMU ({} if it is not built)."""
-    path = (fmu_dir or REPO / "fmus") / RIG_FMU[rig]
+    path = (fmu_dir or FMUS) / RIG_FMU[rig]
     if not path.is_file():
         return {}
     _, md, _ = _fmu(str(path))
@@ -78,7 +78,7 @@ class BundleRun:
 @dataclass
 class FmuSimulator:
     runs: dict[str, BundleRun]
-    fmu_dir: Path = REPO / "fmus"
+    fmu_dir: Path = FMUS
     output_interval: float = 4e-6
     rtol: float = RTOL
     workers: int = 2

@@ -88,7 +88,7 @@ class StopCondition(BaseModel):
 class Settings(BaseModel):
     """Algorithm settings; each algorithm reads the fields it needs."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     # defaults: a medium-speed impact (~0.3 ms pulse, stiff socket contact) within 0.5 % of
     # the strong-coupling peak torque (tests/master/test_hammer_bar.py)
     step: float = Field(5e-6, gt=0, description="fixed communication step; first step (adaptive)")
@@ -116,9 +116,10 @@ class Settings(BaseModel):
 
 class SystemSpec(BaseModel):
     """A coupled system. `fmus` maps instance names to FMU files; `kinds` selects per instance
-    'cs' (the FMU's own solver) or 'me' (driven by the master's local solver), default 'cs'."""
+    'cs' (the FMU's own solver) or 'me' (driven by the master's local solver), default 'cs'.
+    Every number is finite."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     fmus: dict[str, Path]
     kinds: dict[str, Literal["cs", "me"]] = Field(default_factory=dict)
     parameters: dict[str, dict[str, float]] = Field(default_factory=dict)

@@ -12,6 +12,7 @@ from pydantic import BaseModel, ConfigDict
 from ..config.errors import ConfigError
 from ..config.schema import parse_doc
 from ..config.yamlio import read_yaml
+from ..errors import InputErrors
 from .bundle import Bundle, read_bundle
 from .errors import MeasurementError
 
@@ -37,7 +38,7 @@ class Case:
     diagnose: list[str]
     holdout: list[str]
     bundles: dict[str, Bundle] = field(default_factory=dict)
-    # bundles that could not be read, when read with errors="collect": name -> message
+    # bundles left out because they could not be read (read with skip_bad_bundles): name -> why
     errors: dict[str, str] = field(default_factory=dict)
 
     def role(self, bundle: str) -> str:
@@ -50,46 +51,66 @@ class Case:
         return [b for r in (roles or ROLES) for b in getattr(self, r)]
 
 
-def read_case(path: Path | str, *, errors: Literal["raise", "collect"] = "raise") -> Case:
-    """Read `case.yaml` and every bundle it lists.
-
-    Structural problems of the case (format, lists, bundles in no list or in two lists, listed
-    bundles that do not exist) always raise `MeasurementError`. A bundle that exists but cannot be
-    read raises too, unless errors="collect": then its message goes to `Case.errors` so a partial
-    diagnosis can say what is missing."""
-    path = Path(path)
-    cfile = path / "case.yaml"
+def _case_file(cfile: Path) -> tuple[CaseFile, object]:
     if not cfile.is_file():
-        raise MeasurementError(cfile, "file missing (a diagnosis case is a folder with case.yaml)")
+        raise InputErrors(f"case {cfile.parent}", [MeasurementError(
+            cfile, "file missing (a diagnosis case is a folder with case.yaml)")])
     try:
         doc = read_yaml(cfile)  # kept (not load_yaml_model) for the lines of the list items
-        spec = parse_doc(doc, CaseFile)
+        return parse_doc(doc, CaseFile), doc
     except ConfigError as e:
-        raise MeasurementError.from_config(e) from None
-    lists = {role: getattr(spec, role) or [] for role in ROLES}
+        raise InputErrors(f"case {cfile.parent}", [MeasurementError.from_config(e)]) from None
+
+
+def _structure(path: Path, lists: dict[str, list[str]], doc: object) -> list[MeasurementError]:
+    """Every structural problem of the lists: a bundle in two lists, listed without a folder, or
+    a bundle folder in no list."""
+    cfile = path / "case.yaml"
+    problems: list[MeasurementError] = []
     seen: dict[str, str] = {}
     for role in ROLES:
         for i, name in enumerate(lists[role]):
             line = doc.line((role, i))
             if name in seen:
-                raise MeasurementError(cfile, f"bundle {name!r} is listed in both {seen[name]!r} and "
-                                       f"{role!r}; every bundle belongs to exactly one list",
-                                       key=role, line=line)
+                problems.append(MeasurementError(
+                    cfile, f"bundle {name!r} is listed in both {seen[name]!r} and {role!r}; every "
+                    "bundle belongs to exactly one list", key=role, line=line))
+                continue
             seen[name] = role
             if not (path / name).is_dir():
-                raise MeasurementError(cfile, f"bundle {name!r} is listed but there is no folder "
-                                       f"{path / name}", key=role, line=line)
+                problems.append(MeasurementError(
+                    cfile, f"bundle {name!r} is listed but there is no folder {path / name}",
+                    key=role, line=line))
     on_disk = sorted(p.name for p in path.iterdir() if p.is_dir() and (p / "meta.yaml").exists())
     unlisted = [n for n in on_disk if n not in seen]
     if unlisted:
-        raise MeasurementError(cfile, f"bundle folder(s) {unlisted} are in no list; every bundle "
-                               f"belongs to exactly one of {list(ROLES)}")
+        problems.append(MeasurementError(cfile, f"bundle folder(s) {unlisted} are in no list; every "
+                                         f"bundle belongs to exactly one of {list(ROLES)}"))
+    return problems
+
+
+def read_case(path: Path | str, *, skip_bad_bundles: bool = False) -> Case:
+    """Read `case.yaml` and every bundle it lists, and report every problem at once.
+
+    Structural problems of the case (format, lists, bundles in no list or in two lists, listed
+    bundles that do not exist) always raise `InputErrors`, all of them together. So does a
+    bundle that exists but cannot be read, together with every other unreadable bundle, unless
+    `skip_bad_bundles`: then its message goes to `Case.errors` (the bundle is left out, and the
+    caller must say so)."""
+    path = Path(path)
+    spec, doc = _case_file(path / "case.yaml")
+    lists = {role: getattr(spec, role) or [] for role in ROLES}
+    problems = _structure(path, lists, doc)
+    if problems:
+        raise InputErrors(f"case {path}", problems)
     case = Case(name=path.resolve().name, path=path, **lists)
+    bad: list[MeasurementError] = []
     for name in case.names():
         try:
             case.bundles[name] = read_bundle(path / name)
         except MeasurementError as e:
-            if errors == "raise":
-                raise
+            bad.append(e)
             case.errors[name] = str(e)
+    if bad and not skip_bad_bundles:
+        raise InputErrors(f"case {path}", bad)
     return case
