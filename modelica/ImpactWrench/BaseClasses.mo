@@ -47,6 +47,9 @@ package BaseClasses "Partial assemblies shared by the FMU models and the combine
     spring_force = spring.f;
     spring.n_pass = jaws.N_pass;
     cam.n_pass = jaws.N_pass;
+    annotation(Documentation(info="<html>
+<p>The impact wrench from the C motor/battery to the CSS anvil: housing (C user/housing) - BrushlessMotor - rotor - PlanetaryGear (CSS) - drive shaft (CSS) - BallCam (WSP ball/V-groove) and HammerSpring (CSS) - Hammer (CSS) - JawContact (WSP jaws, anvil top in 6a) - Anvil (CSS). The jaw passage index of the jaw contact drives the per-passage scatter of cam and spring. Outputs for the C&amp;C&sup2;-Sequence classifier: motor, hammer and anvil speed, hammer travel, engagement, jaw torque, anvil-top force, spring force. Acts in all states 1&ndash;6b. The power level is <code>motor.n0_rpm</code>.</p>
+</html>"));
   end PartialHammerMechanism;
 
   partial model PartialJoint "Joint seen from the socket: C nut/bolt side with a drive inertia; input drive_tau, outputs drive_phi, drive_w, measured_torque; C&C2 states 3a-6b"
@@ -62,6 +65,12 @@ package BaseClasses "Partial assemblies shared by the FMU models and the combine
     connect(torqueIn.flange, drive.flange_a);
     drive_phi = drive.phi;
     drive_w = drive.w;
+    annotation(Documentation(info="<html>
+<p>A joint seen from the socket (C nut/bolt side): the socket torque <code>drive_tau</code> (input) drives an inertia <code>J_drive</code> (bar end or bolt head), whose angle and speed are the outputs <code>drive_phi</code>, <code>drive_w</code>; an extending joint adds what it resists with and sets <code>measured_torque</code>, the rig's measured torque. This interface is what a swapped joint FMU must offer. <code>J_drive</code>: estimate, per joint.</p>
+</html>"));
   end PartialJoint;
 
+  annotation(Documentation(info="<html>
+<p>Partial assemblies shared by the FMU models and the single-model references: the whole hammer mechanism up to the anvil, and a joint seen from the socket.</p>
+</html>"));
 end BaseClasses;

@@ -17,6 +17,9 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     a = der(w);
     J * a = flange_a.tau + flange_b.tau;
     E_stored = 0.5 * J * w ^ 2;
+    annotation(Documentation(info="<html>
+<p>Rigid rotational body, a CSS with mass moment of inertia <code>J</code>: motor rotor, drive shaft with planet carrier, bar end, bolt head. Both flanges share its angle; <code>J der(w)</code> is the sum of the flange torques. Acts in every state. <code>J</code>: estimate (CAD not available), per instance.</p>
+</html>"));
   end Inertia;
 
   model Fixed "Rotational ground: C housing rigidly fixed (test rig clamp); states 1-6b"
@@ -24,6 +27,9 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     ImpactWrench.Interfaces.Flange_b flange "Fixed flange";
   equation
     flange.phi = phi0;
+    annotation(Documentation(info="<html>
+<p>Rotational ground: a C connector rigidly fixed (a test-rig clamp), at angle <code>phi0</code>.</p>
+</html>"));
   end Fixed;
 
   model TFixed "Translational ground: C axial bearing of drive shaft and anvil in the housing; states 1-6b"
@@ -31,6 +37,9 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     ImpactWrench.Interfaces.TFlange_b flange "Fixed flange";
   equation
     flange.s = s0;
+    annotation(Documentation(info="<html>
+<p>Translational ground: the axial bearing of drive shaft, spring seat and anvil in the housing (C), at position <code>s0</code>.</p>
+</html>"));
   end TFixed;
 
   model Housing "C user/housing: tool housing held by the hand (effect hand_reaction) or grounded; acts in states 4, 5 (recoil, re-acceleration) and all others"
@@ -50,6 +59,9 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     flange.w = if hand_reaction then w_h else 0;
     E_stored = if hand_reaction then 0.5 * J_housing * w_h ^ 2 + 0.5 * k_hand * phi_h ^ 2 else 0;
     P_loss = if hand_reaction then d_hand * w_h ^ 2 else 0;
+    annotation(Documentation(info="<html>
+<p>C user/housing: the tool housing that carries the motor stator and the ring gear. Grounded in the base model. With the effect <code>hand_reaction</code> it is a rotational inertia <code>J_housing</code> held by a hand spring&ndash;damper (<code>k_hand</code>, <code>d_hand</code>) and turns under the reaction torques, mostly in recoil and re-acceleration (states 4, 5). The housing angle is integrated in both cases and fed back only with the effect on, so switching it changes no equation structure. All three parameters: estimates.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end Housing;
 
   model PlanetaryGear "CSS planetary gear (WSP tooth meshes lumped): ideal ratio with torsional output compliance, reaction on the housing; states 1-6b (load peaks in 4, 5)"
@@ -71,6 +83,9 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     support.tau = -(flange_a.tau + flange_b.tau);
     E_stored = 0.5 * k * phi_c ^ 2;
     P_loss = d * w_c ^ 2;
+    annotation(Documentation(info="<html>
+<p>CSS planetary gear with its tooth meshes (WSP) lumped: an ideal ratio (motor speed / drive-shaft speed, physics brief: about 9&ndash;10) with a torsional compliance <code>k</code>, <code>d</code> at the output, and the reaction on the housing support. Carries the motor torque in every state; its load peaks in recoil and re-acceleration (4, 5). <code>ratio</code>, <code>k</code>, <code>d</code>: estimates.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end PlanetaryGear;
 
   model Hammer "CSS hammer: rotational inertia and axial mass; carries the ball grooves and the two jaws; states 1-6b"
@@ -93,9 +108,13 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     J * der(w) = flange_a.tau + flange_b.tau;
     m * der(v) = flange_t.f;
     E_stored = 0.5 * J * w ^ 2 + 0.5 * m * v ^ 2;
+    annotation(Documentation(info="<html>
+<p>CSS hammer: rotational inertia <code>J</code> (physics brief: order 1e-4 kg m2) and axial mass <code>m</code> on the drive shaft. It carries the ball grooves of the cam and the two jaws; its rotation and axial travel (0 = fully engaged) are the states the C&amp;C&sup2;-Sequence is read from (hammer speed: Fig. 14). Acts in every state. <code>m</code>: estimate.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end Hammer;
 
   model BallCam "WSP ball - V-groove (drive shaft groove, ball, hammer groove): relative rotation <-> axial hammer travel, compliant unilateral ball contact; states 1, 4, 5, 6a, 6b"
+    extends ImpactWrench.Interfaces.PartialPassageScatter(scatter_f1 = 0.1601, scatter_f2 = 0.3077, scatter_f3 = 0.4289);
     parameter Real lead(unit = "m/rad", min = 0) = 4.0e-3 "Axial travel per radian of relative rotation (groove radius x tan(helix angle), estimate)";
     parameter Real eps(unit = "rad", min = 1e-6) = 0.02 "Rounding of the V bottom (ball radius in the groove bottom)";
     parameter Real k(unit = "N/m", min = 0) = 5e7 "Ball contact stiffness (both balls, estimate)";
@@ -104,19 +123,11 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     parameter Real r_groove(unit = "m", min = 0) = 0.012 "Groove radius: lever arm of the ball friction (estimate)";
     parameter Real w_reg(unit = "rad/s", min = 1e-9) = 0.5 "Regularisation speed of the ball friction";
     parameter Real scatter_mu(min = 0) = 0 "Scatter: log-normal sigma of the per-passage ball friction factor exp(scatter_mu*g) (acts only with mu_ball > 0)";
-    parameter Real scatter_f1 = 0.1601 "Scatter: frequency of harmonic 1 of the passage sequence, cycles per jaw passage";
-    parameter Real scatter_f2 = 0.3077 "Scatter: frequency of harmonic 2, cycles per jaw passage";
-    parameter Real scatter_f3 = 0.4289 "Scatter: frequency of harmonic 3, cycles per jaw passage";
-    parameter Real scatter_phase1(unit = "rad") = 0 "Scatter: phase of harmonic 1 (Monte Carlo draw, uniform 0..2 pi)";
-    parameter Real scatter_phase2(unit = "rad") = 0 "Scatter: phase of harmonic 2 (Monte Carlo draw)";
-    parameter Real scatter_phase3(unit = "rad") = 0 "Scatter: phase of harmonic 3 (Monte Carlo draw)";
-    constant Real pi = 3.141592653589793;
     ImpactWrench.Interfaces.Flange_a flange_a "Drive shaft (rotational)";
     ImpactWrench.Interfaces.Flange_b flange_b "Hammer (rotational)";
     ImpactWrench.Interfaces.TFlange_b flange_t "Hammer (axial)";
     ImpactWrench.Interfaces.TSupport support_t "Drive shaft (axial, fixed in the housing)";
     input Real n_pass "Jaw passage index (bound by the assembly to jaws.N_pass)";
-    Real g_pass "Friction sequence of the current passage (zero mean, unit std over random phases)";
     Real tau_f(unit = "N.m") "Ball friction torque (opposes the relative rotation)";
     Real dphi(unit = "rad") "Rotation of the drive shaft relative to the hammer";
     Real dw(unit = "rad/s") "Relative angular velocity";
@@ -141,7 +152,7 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     ddelta = gp * dw - v;
     f_el = k * max(delta, 0);
     f = max(0, f_el * (1 + 1.5 * c * ddelta));
-    g_pass = sqrt(2 / 3) * (sin(2 * pi * scatter_f1 * n_pass + scatter_phase1) + sin(2 * pi * scatter_f2 * n_pass + scatter_phase2) + sin(2 * pi * scatter_f3 * n_pass + scatter_phase3));
+    passage = n_pass;
     tau_f = mu_ball * exp(scatter_mu * g_pass) * f * r_groove * tanh(dw / w_reg);
     flange_a.tau = f * gp + tau_f;
     flange_b.tau = -f * gp - tau_f;
@@ -149,38 +160,37 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     support_t.f = f;
     E_stored = 0.5 * k * max(delta, 0) ^ 2;
     P_loss = (f - f_el) * ddelta + tau_f * dw;
+    annotation(Documentation(info="<html>
+<p>WSP ball &ndash; V-groove (drive-shaft groove, ball, hammer groove): converts the rotation of the drive shaft relative to the hammer into axial hammer travel through the groove lead, like <code>IdealGearR2T</code>, with a compliant, unilateral Hunt&ndash;Crossley ball contact (<code>k</code>, <code>c</code>; never pulls). The rounded V bottom (<code>eps</code>) keeps the lead continuous. Optional ball friction <code>mu_ball</code> (0 in the base model) with per-passage scatter. Acts where the hammer lags or leads the shaft: recoil (4), re-acceleration (5), jump-over (6a, 6b) and spring relaxation (1). Lead, <code>k</code>, <code>c</code>: estimates.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end BallCam;
 
   model HammerSpring "CSS preloaded axial spring between gear carrier and hammer (WSP spring seats, hammer guidance on the drive shaft): pushes the hammer towards the anvil; stores energy in 4, 5, releases it in 1"
     extends ImpactWrench.Interfaces.PartialTranslationalCompliant;
-    constant Real pi = 3.141592653589793;
+    extends ImpactWrench.Interfaces.PartialPassageScatter(scatter_f1 = 0.1813, scatter_f2 = 0.3229, scatter_f3 = 0.4431);
     parameter Real F0(unit = "N", min = 0) = 200 "Preload at zero hammer travel (tuned)";
     parameter Real k(unit = "N/m", min = 0) = 4e4 "Spring rate (tuned)";
     parameter Real c(unit = "N.s/m", min = 0) = 20 "Spring and guidance damping (estimate)";
     parameter Real mu_guide(min = 0) = 0 "Coulomb friction of the hammer guidance and spring seats, per unit elastic spring force (0 = frictionless base model; estimate)";
     parameter Real v_reg(unit = "m/s", min = 1e-9) = 0.01 "Regularisation speed of the guidance friction";
     parameter Real scatter_mu(min = 0) = 0 "Scatter: log-normal sigma of the per-passage guidance friction factor exp(scatter_mu*g) (acts only with mu_guide > 0)";
-    parameter Real scatter_f1 = 0.1813 "Scatter: frequency of harmonic 1 of the passage sequence, cycles per jaw passage";
-    parameter Real scatter_f2 = 0.3229 "Scatter: frequency of harmonic 2, cycles per jaw passage";
-    parameter Real scatter_f3 = 0.4431 "Scatter: frequency of harmonic 3, cycles per jaw passage";
-    parameter Real scatter_phase1(unit = "rad") = 0 "Scatter: phase of harmonic 1 (Monte Carlo draw, uniform 0..2 pi)";
-    parameter Real scatter_phase2(unit = "rad") = 0 "Scatter: phase of harmonic 2 (Monte Carlo draw)";
-    parameter Real scatter_phase3(unit = "rad") = 0 "Scatter: phase of harmonic 3 (Monte Carlo draw)";
     input Real n_pass "Jaw passage index (bound by the assembly to jaws.N_pass)";
-    Real g_pass "Friction sequence of the current passage (zero mean, unit std over random phases)";
     Real f_el(unit = "N") "Elastic spring force";
     Real f_fric(unit = "N") "Guidance friction force";
   equation
-    g_pass = sqrt(2 / 3) * (sin(2 * pi * scatter_f1 * n_pass + scatter_phase1) + sin(2 * pi * scatter_f2 * n_pass + scatter_phase2) + sin(2 * pi * scatter_f3 * n_pass + scatter_phase3));
+    passage = n_pass;
     f_el = F0 + k * s_rel;
     f_fric = mu_guide * exp(scatter_mu * g_pass) * abs(f_el) * tanh(v_rel / v_reg);
     f = F0 + k * s_rel + c * v_rel + f_fric;
     E_stored = F0 * s_rel + 0.5 * k * s_rel ^ 2;
     P_loss = c * v_rel ^ 2 + f_fric * v_rel;
+    annotation(Documentation(info="<html>
+<p>CSS preloaded axial spring between gear carrier and hammer, with the WSP spring seats and the hammer guidance on the drive shaft: pushes the hammer towards the anvil. It stores energy in recoil and re-acceleration (4, 5) and releases it in spring relaxation (1), where it accelerates the hammer (paper Sect. 3.2.1: this state defines <code>k</code> and <code>c</code>). Optional guidance friction <code>mu_guide</code> (0 in the base model) with per-passage scatter. <code>F0</code>, <code>k</code>: tuned; <code>c</code>: estimate.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end HammerSpring;
 
   model JawContact "WSP hammer jaws - anvil jaws (two pairs, 180 deg apart): jaw-face impact (3a edge, 3b partial, 3c full, 4 recoil) and jaw-top friction contact in jump-over (6a); no contact in 6b, 1, 2"
-    constant Real pi = 3.141592653589793;
+    extends ImpactWrench.Interfaces.PartialPassageScatter(scatter_f1 = 0.1459, scatter_f2 = 0.2862, scatter_f3 = 0.4173);
     parameter Real r(unit = "m", min = 0) = 0.018 "Effective contact radius of the jaw faces (estimate)";
     parameter Real h(unit = "m", min = 0) = 4.0e-3 "Jaw height = full engagement depth (estimate)";
     parameter Real beta(unit = "rad", min = 0, max = 3.14159) = 1.75 "Sum of hammer and anvil jaw angular widths (overlap range, estimate)";
@@ -195,12 +205,6 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     parameter Real scatter_k(min = 0) = 0 "Scatter: log-normal sigma of the per-passage jaw contact stiffness factor exp(scatter_k*g) (0 = base model)";
     parameter Real scatter_c(min = 0) = 0 "Scatter: log-normal sigma of the per-passage Hunt-Crossley damping factor (0 = base model)";
     parameter Real scatter_mu(min = 0) = 0 "Scatter: log-normal sigma of the per-passage anvil-top friction factor (0 = base model)";
-    parameter Real scatter_f1 = 0.1459 "Scatter: frequency of harmonic 1 of the passage sequence, cycles per jaw passage";
-    parameter Real scatter_f2 = 0.2862 "Scatter: frequency of harmonic 2, cycles per jaw passage";
-    parameter Real scatter_f3 = 0.4173 "Scatter: frequency of harmonic 3, cycles per jaw passage";
-    parameter Real scatter_phase1(unit = "rad") = 0 "Scatter: phase of harmonic 1 (Monte Carlo draw, uniform 0..2 pi)";
-    parameter Real scatter_phase2(unit = "rad") = 0 "Scatter: phase of harmonic 2 (Monte Carlo draw)";
-    parameter Real scatter_phase3(unit = "rad") = 0 "Scatter: phase of harmonic 3 (Monte Carlo draw)";
     final parameter Real K = k / h "Stiffness per unit engagement (N/m^(n+1))";
     final parameter Real e_w = (beta + pi) / 2 "Wrap point of the nearest-face offset (inside the free gap)";
     ImpactWrench.Interfaces.Flange_a flange_a "Hammer jaws (rotational)";
@@ -210,7 +214,6 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     Real theta(unit = "rad") "Hammer angle relative to the anvil";
     Real w_rel(unit = "rad/s") "Hammer angular velocity relative to the anvil";
     Real N_pass "Jaw passage index (integer; changes only in the free gap, where no contact is possible)";
-    Real g_pass "Contact-condition sequence of the current passage (zero mean, unit std over random phases)";
     Real K_eff "Stiffness per unit engagement of the current passage";
     Real c_eff(unit = "s/m") "Hunt-Crossley damping of the current passage";
     Real mu_eff "Anvil-top friction of the current passage";
@@ -247,7 +250,7 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     w_rel = der(theta);
     N_pass = floor((theta - phi_gap0 - e_w) / pi + 1);
     e = theta - phi_gap0 - pi * N_pass;
-    g_pass = sqrt(2 / 3) * (sin(2 * pi * scatter_f1 * N_pass + scatter_phase1) + sin(2 * pi * scatter_f2 * N_pass + scatter_phase2) + sin(2 * pi * scatter_f3 * N_pass + scatter_phase3));
+    passage = N_pass;
     K_eff = K * exp(scatter_k * g_pass);
     c_eff = c * exp(scatter_c * g_pass);
     mu_eff = mu_top * exp(scatter_mu * g_pass);
@@ -285,6 +288,9 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     flange_a.tau = tau_c;
     flange_t.f = -f_ax;
     support_t.f = f_ax;
+    annotation(Documentation(info="<html>
+<p>WSP hammer jaws &ndash; anvil jaws, two pairs 180 deg apart, so the sequence repeats twice per relative revolution. Jaw faces: Hunt&ndash;Crossley contact <code>f = K S delta^n (1 + 1.5 c delta_dot)</code> (physics brief; n = 1.5 crowned, 1 flat), never pulling, whose stiffness grows with the engagement <code>S</code> = jaw height minus axial travel: an edge hit (3a) or a partial hit (3b) at little engagement, a full impact (3c) at full engagement, then recoil (4). Anvil top: while the hammer slides over it in jump-over (6a), a normal contact with friction <code>mu_top</code>; none in 6b, 1, 2. The effect <code>jaw_edge_contact</code> adds 45 deg chamfers on both jaw edges, where partly overlapping jaws meet a soft, inclined surface (3a, 3b). Per-passage scatter of stiffness, damping and top friction. <code>k</code>, <code>c</code>: tuned; <code>r</code>, <code>h</code>, <code>beta</code>, <code>mu_top</code>: estimates.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end JawContact;
 
   model Anvil "CSS anvil / output shaft: jaws to square drive; rigid, or with its torsional mode (effect anvil_torsion_mode); states 3a-3c, 4, 6a (loaded), all"
@@ -315,6 +321,9 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     J2 * der(w2) = (if anvil_torsion_mode then flange_b.tau else 0) - tau_t;
     E_stored = if anvil_torsion_mode then 0.5 * J1 * w ^ 2 + 0.5 * J2 * w2 ^ 2 + 0.5 * k_t * (phi2 - phi) ^ 2 else 0.5 * J1 * w ^ 2;
     P_loss = if anvil_torsion_mode then d_t * (w2 - w) ^ 2 else 0;
+    annotation(Documentation(info="<html>
+<p>CSS anvil / output shaft from the jaws to the square drive. Rigid in the base model. With the effect <code>anvil_torsion_mode</code> it is split into a jaw-end and a square-drive inertia (<code>jaw_fraction</code>) joined by its torsional stiffness <code>k_t</code> and damping <code>d_t</code>: a high-frequency mode that rings during and after the pulse. Loaded in the impact states 3a&ndash;3c, 4 and in 6a. <code>J</code>, <code>k_t</code>: estimates.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end Anvil;
 
   partial model PartialSocket "CSS socket with WSP socket drive (anvil square / bolt hex): torsional spring-damper, optional angular clearance (effect socket_backlash); states 3a-3c, 4"
@@ -338,6 +347,9 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     tau_s = if socket_backlash then (if phi_c > 0 then max(0, k * phi_c + d_flank * cf * w_tw) else min(0, k * phi_c + d_flank * cf * w_tw)) else k * phi_c + d * cf * w_tw;
     E_stored = 0.5 * k * phi_c ^ 2;
     P_loss = if socket_backlash then (tau_s - k * phi_c) * w_tw else d * cf * w_tw ^ 2;
+    annotation(Documentation(info="<html>
+<p>CSS socket with the WSP socket drive (anvil square / bolt hex): a torsional spring&ndash;damper <code>k</code>, <code>d</code> between anvil and joint. With the effect <code>socket_backlash</code> the drive has a total angular clearance <code>b</code>: no torque inside it, unilateral flank damping <code>d_flank</code> in contact (fading in over <code>phi_damp</code>, so the torque is continuous at contact). Carries the pulse in 3a&ndash;3c and 4. <code>k</code>, <code>d</code>: tuned.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end PartialSocket;
 
   model Socket "CSS socket between anvil flange and joint flange (WSP socket drive); states 3a-3c, 4"
@@ -348,6 +360,9 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     w_tw = der(phi_tw);
     flange_a.tau = tau_s;
     flange_b.tau = -tau_s;
+    annotation(Documentation(info="<html>
+<p>The socket between two flanges (anvil square drive, joint), for single models that hold the tool and the joint (<code>Examples</code>).</p>
+</html>"));
   end Socket;
 
   model SocketOnInput "CSS socket whose joint side is given by signals (FMU boundary to the joint, C nut/bolt side); states 3a-3c, 4"
@@ -359,10 +374,12 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     phi_tw = flange_a.phi - phi_b;
     w_tw = der(flange_a.phi) - w_b;
     flange_a.tau = tau_s;
+    annotation(Documentation(info="<html>
+<p>The socket at the FMU boundary of the hammer mechanism: its joint side is given by the signals <code>phi_b</code>, <code>w_b</code> (the joint FMU's <code>drive_phi</code>, <code>drive_w</code>), and its torque <code>tau_s</code> is the output to the joint. The socket torque depends directly on these inputs and the joint's outputs are states, so tool and joint form no algebraic loop.</p>
+</html>"));
   end SocketOnInput;
 
   model BarImpedance "CSS torsional Hopkinson measuring bar (C clamp beyond): wave impedance Z = rho c Ip acting like a damper until reflections return; states 3a-3c, 4, 6a"
-    constant Real pi = 3.141592653589793;
     parameter Real d_bar(unit = "m", min = 0) = 0.033 "Bar diameter (tuned)";
     parameter Real rho(unit = "kg/m3", min = 0) = 7850 "Density (steel)";
     parameter Real G(unit = "Pa", min = 0) = 80e9 "Shear modulus (steel)";
@@ -377,10 +394,12 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     tau = Z * w;
     flange.tau = tau;
     P_loss = tau * w;
+    annotation(Documentation(info="<html>
+<p>CSS torsional Hopkinson measuring bar (paper Sect. 2.2), with the clamp beyond it (C). Until the reflection from the far end returns, the bar loads its end like a rotational damper with the wave impedance <code>Z = rho c Ip</code>, <code>c = sqrt(G/rho)</code>, <code>Ip = pi d^4/32</code> (physics brief); the transmitted torque <code>Z w</code> is what the bar's strain gauges measure (Table 1). Acts in 3a&ndash;3c, 4, 6a. <code>rho</code>, <code>G</code>: steel; <code>d_bar</code>: tuned.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end BarImpedance;
 
   model ThreadedJoint "Bolted joint after Japing et al. / ISO 16047: WSP thread (bolt-nut), WSP head (bolt head-washer), CSS bolt shank and clamped parts in series; effects thread_friction_preload, stribeck_thread, head_misalignment; states 3a-3c (rotation), 4-6b (sticking)"
-    constant Real pi = 3.141592653589793;
     parameter Real P(unit = "m") = 1.5e-3 "Thread pitch (M10)";
     parameter Real d2(unit = "m") = 9.026e-3 "Pitch diameter (M10)";
     parameter Real D_Km(unit = "m") = 12.8e-3 "Effective head friction diameter (d_w + d_h)/2 (physics.md)";
@@ -429,10 +448,12 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     flange.tau = tau;
     E_stored = P / (2 * pi) * kF * (if head_misalignment then max(phi, 0) ^ 2 / 2 - mis_phi * max(phi, 0) + mis_phi ^ 2 * (1 - exp(-max(phi, 0) / mis_div)) else max(phi, 0) ^ 2 / 2);
     P_loss = (tau - tau_pitch) * w;
+    annotation(Documentation(info="<html>
+<p>Bolted joint after Japing et al. on the ISO 16047 rig (paper Sect. 2.3): M10x1.5, strength class 8.8. CSS bolt shank and clamped parts in series give the preload per rotation after snug <code>dF/dphi = P/(2 pi) k_b k_p/(k_b + k_p)</code>; WSP thread (bolt&ndash;nut) and WSP head (bolt head&ndash;washer) give the VDI 2230 torques <code>F (P/(2 pi) + 0.58 d2 mu_G)</code> and <code>F mu_K D_Km/2</code>, regularised Coulomb plus viscous. The bolt turns during the impacts (3a&ndash;3c) and sticks in between (4&ndash;6b). Effects: <code>thread_friction_preload</code> (thread friction rising with preload to a steady level, paper Fig. 18), <code>stribeck_thread</code> (Stribeck peak at low sliding speed), <code>head_misalignment</code> (bearing face not perpendicular: the joint stiffens progressively). <code>mu_G</code> = 0.0923 and the viscous part 0.6 N m s/rad: paper; <code>P</code>, <code>d2</code>, <code>D_Km</code>: M10 standard values; <code>k_b</code>, <code>k_p</code>, <code>mu_K</code>: estimates.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end ThreadedJoint;
 
   model JointRate "ISO 5393 test joint (WSP thread/head lumped, CSS joint rate): torque rises linearly after snug to the target torque at theta_target; elastic share alpha, rest friction; states 3a-3c, 4-6b"
-    constant Real pi = 3.141592653589793;
     parameter Real T_target(unit = "N.m", min = 0) = 200 "Target torque (estimate)";
     parameter Real theta_target(unit = "rad", min = 1e-6) = pi / 6 "Rotation after snug to reach T_target (hard 30 deg, soft 720 deg)";
     parameter Real alpha(min = 0, max = 1) = 0.2 "Elastic (back-driving) share of the joint torque";
@@ -454,6 +475,12 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     flange.tau = tau;
     E_stored = 0.5 * alpha * k * max(phi, 0) ^ 2;
     P_loss = (tau - alpha * T_j) * w;
+    annotation(Documentation(info="<html>
+<p>ISO 5393 test joint: the thread and head WSPs lumped into a joint rate (CSS). The quasi-static torque rises linearly after snug to <code>T_target</code> at <code>theta_target</code> (hard joint 30 deg, soft joint 720 deg; ISO 5393, which itself excludes impact tools: a reference load, not a test of them). A share <code>alpha</code> is elastic (drives the bolt back), the rest friction that holds while the joint sticks. Acts in 3a&ndash;3c and 4&ndash;6b. <code>T_target</code>, <code>alpha</code>, <code>d</code>: estimates.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end JointRate;
 
+  annotation(Documentation(info="<html>
+<p>The bodies (CSS), working surface pairs (WSP) and supports of the hammer mechanism and of the joints. Each class names its key element and the C&amp;C&sup2;-Sequence states in which it acts (paper Sect. 3.2.1, Fig. 11): 1 spring relaxation, 2 constant hammer speed, 3a edge / 3b partial / 3c full impact, 4 recoil, 5 re-acceleration, 6a jump-over in friction contact, 6b free jump-over. Every compliant or dissipative element reports <code>E_stored</code> and <code>P_loss</code>. The unmodelled effects of the diagnosis vocabulary are Boolean parameters of the component they belong to, <code>false</code> by default.</p>
+</html>"));
 end Components;

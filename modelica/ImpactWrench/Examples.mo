@@ -14,6 +14,9 @@ package Examples "Combined single-model references (tool and joint in one model,
     connect(barEnd.flange_b, bar.flange);
     socket_tau = socket.tau_s;
     measured_torque = bar.tau;
+    annotation(Documentation(info="<html>
+<p>Hammer mechanism, socket, bar-end inertia and Hopkinson bar in one model: the reference of the Table 1 test. Same components and parameters as HammerMechanism + Joints.HopkinsonBar.</p>
+</html>"));
   end HammerOnBar;
 
   model HammerOnBoltedJoint "Hammer mechanism on the ISO 16047 bolted-joint rig in one model (reference for co-simulation); C&C2 states 1-6b"
@@ -33,6 +36,12 @@ package Examples "Combined single-model references (tool and joint in one model,
     measured_torque = socket.tau_s;
     preload = bolt.F;
     thread_torque = bolt.thread_torque;
+    annotation(Documentation(info="<html>
+<p>Hammer mechanism, socket, bolt-head inertia and threaded joint in one model: the reference of the tightening test. Same components and parameters as HammerMechanism + Joints.BoltedJoint.</p>
+</html>"));
   end HammerOnBoltedJoint;
 
+  annotation(Documentation(info="<html>
+<p>Single models that connect the tool and a joint directly, with the same components and parameters as the FMUs (<code>Components.Socket</code> instead of <code>SocketOnInput</code>): references for the co-simulation master (strong coupling, the certificate) and for tests.</p>
+</html>"));
 end Examples;

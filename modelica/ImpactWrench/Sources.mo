@@ -2,7 +2,6 @@ within ImpactWrench;
 package Sources "Drives: C motor/battery and signal-driven torque sources"
 
   model BrushlessMotor "C motor/battery: brushless motor with a linear torque-speed line; no-load speed = power level, scaled by the battery voltage (effect battery_sag); acts in all states, load peaks in 4, 5"
-    constant Real pi = 3.141592653589793;
     parameter Real n0_rpm(unit = "rev/min", min = 0) = 12000 "No-load speed = power level: slow 10000, medium 12000, fast 16000 (paper)";
     parameter Real U_bat(unit = "V", min = 0) = 21.6 "Battery voltage (estimate: 22 V class pack)";
     parameter Real U_nom(unit = "V", min = 1e-6) = 21.6 "Voltage at which n0_rpm holds";
@@ -40,6 +39,9 @@ package Sources "Drives: C motor/battery and signal-driven torque sources"
     P_loss = tau_m * (w0 - w_rel);
     flange.tau = -tau_m;
     support.tau = tau_m;
+    annotation(Documentation(info="<html>
+<p>C motor/battery: brushless motor with a linear torque&ndash;speed line <code>tau = d_m (w0 - w)</code>, limited to <code>tau_max</code>, between rotor and stator (housing). The power level is the no-load speed <code>n0_rpm</code>: slow 10000, medium 12000, fast 16000 rpm (paper), scaled by the supply voltage. With the effect <code>battery_sag</code> the voltage falls by <code>sag_V_per_kJ</code> per kJ drawn, so torque and no-load speed fall over the run. Optional torque ripple (scatter; 0 in the base model) of orders 1, 2 and 6 per rotor revolution. It drives every state; its load peaks in 4, 5. <code>U_bat</code>, <code>d_m</code>: estimates.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+</html>"));
   end BrushlessMotor;
 
   model TorqueInput "C joint boundary: torque given by a signal (e.g. the socket torque from the tool FMU) drives the flange; all states"
@@ -47,6 +49,12 @@ package Sources "Drives: C motor/battery and signal-driven torque sources"
     ImpactWrench.Interfaces.Flange_b flange "Driven flange";
   equation
     flange.tau = -tau;
+    annotation(Documentation(info="<html>
+<p>C joint boundary: a torque given by a signal drives the flange, e.g. the hammer FMU's socket torque on a joint FMU's drive inertia.</p>
+</html>"));
   end TorqueInput;
 
+  annotation(Documentation(info="<html>
+<p>Drives: the C motor/battery connector of the tool and the signal-driven torque source at the joint FMUs' boundary.</p>
+</html>"));
 end Sources;

@@ -1,5 +1,6 @@
 within ;
 package ImpactWrench "Impact wrench hammer mechanism and joints, organised by the C&C2 key elements (WSP, CSS, C)"
+  constant Real pi = 3.141592653589793 "Ratio of a circle's circumference to its diameter, for every class of the package";
   annotation(Documentation(info="<html>
 <p>Lumped-parameter models of a rotary impact wrench (ball/V-groove hammer mechanism, after the
 HILTI SIW 22-A case study of the C&amp;C&sup2; paper) and of the joints it drives (torsional

@@ -35,6 +35,15 @@ def evaluate(ode: Ode, t: float, x: list[float], u: list[float], modes: list[flo
     return out
 
 
+def test_package_constants_are_found_in_bindings_nested_packages_and_inherited_equations() -> None:
+    ode = ode_for(LIB, "CompilerTests.PackageConstants")
+    out = evaluate(ode, 0.01, [], [])
+    assert out["out_y"] == pytest.approx(math.sin(2 * math.pi * 3 * 0.01), rel=1e-15)
+    assert out["w_out"] == pytest.approx(2 * math.pi * 3, rel=1e-15)
+    assert out["weight"] == pytest.approx(19.62, rel=1e-15)
+    assert [q.name for q in ode.dae.tunable] == ["f"]  # constants are no parameters
+
+
 def test_alias_elimination_on_connector_chain_keeps_signs() -> None:
     ode = ode_for(LIB, "CompilerTests.Chain")
     assert sorted(ode.states) == ["inertia.phi", "inertia.w"]

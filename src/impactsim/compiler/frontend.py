@@ -7,6 +7,7 @@ in the source text, so the error names the file and line, which pymoca's flat tr
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -161,6 +162,9 @@ def flatten(library_root: Path, model_name: str) -> FlatModel:
             description=(sym.comment or "").strip(),
             state_select=state_select.get(sym.name, "default"),
         )
+    for name, v in _package_constants(lib).items():
+        variables.setdefault(name, v)
+
     equations: list[tuple[Any, Any]] = []
     for eq in cls.equations:
         if not isinstance(eq, ast.Equation):
@@ -178,6 +182,50 @@ def flatten(library_root: Path, model_name: str) -> FlatModel:
         equations=equations,
         source_files=sorted(library_root.rglob("*.mo")),
     )
+
+
+def _binding(sym: Any) -> Any:
+    """The bound value of a symbol of an unflattened class: pymoca keeps `= value` of a class it
+    has not flattened as the modification `value` of the declaration."""
+    value = _primary(sym.value)
+    if value is not None:
+        return value
+    for arg in getattr(sym.class_modification, "arguments", []):
+        mod = arg.value
+        if getattr(getattr(mod, "component", None), "name", None) == "value" and mod.modifications:
+            return _primary(mod.modifications[0])
+    return None
+
+
+def _package_constants(lib: ast.Tree) -> dict[str, FlatVariable]:
+    """Constants declared in packages (`ImpactWrench.pi`), by their full name and, where no other
+    package declares one of that name, by their short name too: pymoca's flat model refers to
+    such a constant by its full name in a binding, and leaves it as written (`pi`) in an
+    equation inherited from a class of the package, without declaring it either way. Modelica
+    finds it by looking up the enclosing packages."""
+    out: dict[str, FlatVariable] = {}
+
+    def walk(node: Any, path: str) -> None:
+        for cname, c in getattr(node, "classes", {}).items():
+            if getattr(c, "type", None) != "package":
+                continue
+            full = f"{path}.{cname}" if path else cname
+            for sym in c.symbols.values():
+                if "constant" in sym.prefixes:
+                    out[f"{full}.{sym.name}"] = FlatVariable(
+                        name=f"{full}.{sym.name}", type=str(getattr(sym.type, "name", sym.type)),
+                        prefixes=["constant"], value=_binding(sym),
+                        description=(sym.comment or "").strip())
+            walk(c, full)
+
+    walk(lib, "")
+    short: dict[str, list[str]] = {}
+    for full in out:
+        short.setdefault(full.rsplit(".", 1)[1], []).append(full)
+    for name, fulls in short.items():
+        if len(fulls) == 1:
+            out[name] = dataclasses.replace(out[fulls[0]], name=name)
+    return out
 
 
 _STATE_SELECT = ("never", "avoid", "default", "prefer", "always")

@@ -1,4 +1,24 @@
 package CompilerTests "Small models exercising one compiler feature each"
+  constant Real two_pi = 6.283185307179586 "A package constant, found by the enclosing-scope lookup";
+
+  package Constants "A nested package with a constant of its own"
+    constant Real g = 9.81 "Standard gravity";
+  end Constants;
+
+  partial model PartialOscillator "An equation using the package constant, inherited"
+    parameter Real f = 2 "frequency";
+    Real y "oscillation";
+  equation
+    y = sin(two_pi * f * time);
+  end PartialOscillator;
+
+  model PackageConstants "Package constants in a binding, a nested package and an inherited equation"
+    extends PartialOscillator(f = 3);
+    parameter Real omega = two_pi * f "angular frequency (a binding of the package constant)";
+    output Real out_y = y "the inherited oscillation";
+    output Real weight = 2 * Constants.g "a nested package's constant";
+    output Real w_out = omega "angular frequency";
+  end PackageConstants;
   connector Flange "Rotational flange: angle and cut torque"
     Real phi(unit = "rad") "absolute rotation angle";
     flow Real tau(unit = "N.m") "cut torque, positive into the component";
