@@ -1,7 +1,8 @@
 """`make bench`: run every benchmark script of this folder; each writes results/<name>.json.
 
-bench_diagnosis.py (all eight effects + control, hours on 2 cores) has its own target,
-`make bench-diagnosis`, so `make bench` stays a coffee-break job."""
+bench_diagnosis.py (all eight effects + control, hours on 2 cores) and the benchmarks that
+analyse its cases or the diagnosis' statistics (bench_at_truth.py, bench_scatter.py,
+bench_tolerance.py) have their own targets, so `make bench` stays a coffee-break job."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
-SEPARATE = {"bench_diagnosis.py"}
+SEPARATE = {"bench_diagnosis.py", "bench_at_truth.py", "bench_scatter.py", "bench_tolerance.py"}
 
 
 def main() -> int:

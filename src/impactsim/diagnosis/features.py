@@ -38,7 +38,7 @@ STATIC_MIN_SAMPLES = 20  # a state-5 stretch shorter than this gives no usable m
 N_BOOT = 200
 START_IMPACTS = 3  # the start of the preload rise (start_gain_ratio)
 MIN_SAMPLES = 3  # fewer per-cycle values give no usable scatter: no z for that feature
-REL_FLOOR = 0.02
+MIN_REL_SCATTER = 0.02
 TIME_FEATURES = {"pulse_duration", "rise_time", "decay_time", "impact_interval", "time_to_preload",
                  "thread_rise_time", "thread_width"}
 # counts: one event more or less in the whole bundle is the resolution
@@ -418,7 +418,7 @@ def resolution(feature: str, fs: float, n: int) -> float:
 
 
 def _floor(feature: str, value: float, fs: float, n: int) -> float:
-    f = REL_FLOOR * abs(value) if np.isfinite(value) else 0.0
+    f = MIN_REL_SCATTER * abs(value) if np.isfinite(value) else 0.0
     return max(f, resolution(feature, fs, n))
 
 

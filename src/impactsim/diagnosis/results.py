@@ -47,38 +47,25 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
     figure shows beside the measured ones `msegs`; `left_out`: the unreadable bundles the user
     chose to leave out (bundle -> why), named on the report's first line."""
     control = control if control and "gap" in control else None
+    gaps = gaps or {}
     best = str(ranking.effect.iloc[0]) if ranking is not None and len(ranking) else None
-    far = None
-    if best and cand_tables and best in cand_tables and case is not None:
-        # per feature, against what the ranking judges by: the control where there is one
-        ref = cand_tables[CONTROL] if control and CONTROL in cand_tables else loc
-        far = {"effect": best, "before": CONTROL if control else "base",
-               **how_far(loc, ref, cand_tables[best], {s: case.names(s) for s in report.SETS})}
+    far = _how_far(case, loc, best, cand_tables, control)
     doc = report.build_document(name, calibrated_on=calibrated_on or [], calibration=calibration,
                                 control=control, how_far=far, stability=stability,
                                 parameters=dict(base_params or {}),
-                                gaps=gaps or {}, localization=loc, ranking=ranking, verdict=verdict,
+                                gaps=gaps, localization=loc, ranking=ranking, verdict=verdict,
                                 rule=RULE.format(alpha=0.05, min_delta_chi2=MIN_DELTA_CHI2,
                                                 min_fraction=MIN_FRACTION) + (
                                     f"; gaps before and reductions are relative to the control "
                                     f"{CONTROL} (the same base re-fit without an effect)" if control else ""),
                                 missing=missing, left_out=left_out)
     jpath = report.write_json(doc, out_dir / "diagnosis.json")
-    figs, sections = [], []
-    if case is not None:
-        rows = [(n, case.role(n), b.meta.rig, b.meta.speed, f"{b.meta.sample_rate_hz:g}",
-                 len(msegs[n].main) if n in msegs else "–") for n, b in case.bundles.items()]
-        sections.append(("The case", report._table(pd.DataFrame(
-            rows, columns=["bundle", "role", "rig", "speed", "sample rate [Hz]", "main impacts"]))
-            + "<p>calibrate: base parameters may be fitted here; diagnose: where the gap is located and "
-              "candidate parameters are fitted; holdout: never fitted, the gap reduction is judged "
-              "here.</p>"))
     # the summary first, in words; the method last, for whoever checks the numbers
     roles = {n: case.role(n) for n in case.bundles} if case is not None else {}
-    sections.insert(0, ("Summary", summary_html(doc, loc, roles)))
-    states = "; ".join(f"{s}: {text}" for s, (_, text) in STATES.items())
-    method = [("How to read this", f"<p>{html.escape(report.GAP_DEFINITION)}</p><p>States: "
-               f"{html.escape(states)}.</p><p>Significance: {html.escape(doc['significance_rule'])}.</p>")]
+    sections = [("Summary", summary_html(doc, loc, roles))]
+    figs: list[tuple[str, Path, str]] = []
+    if case is not None:
+        sections.append(("The case", _case_html(case, msegs)))
     if calibration:
         sections.append(("Base calibration", _calibration_html(doc["baseline"]["calibrated_on"],
                                                                base_params or {}, calibration)))
@@ -86,92 +73,16 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
         sections.append(("Gap of the base model", report._table(pd.DataFrame(
             [(k, v) for k, v in gaps.items()], columns=["bundle set", "gap"]))))
     if len(loc):
-        show = loc.head(30).copy()
-        show["description"] = [DESCRIPTIONS.get((s, f), ("", ""))[1]
-                               for s, f in zip(show.state, show.feature)]
-        sections.append(("Where: largest discrepancies", report._table(show)))
+        sections.append(("Where: largest discrepancies", _where_html(loc)))
         figs.append(("Localisation heat map",
                      heatmap(loc, out_dir / "heatmap.png", bundles=list(measured), roles=roles),
                      "z per C&C² state (rows) and feature (columns), one panel per bundle; red: simulation "
                      "above the measurement, blue: below."))
     if ranking is not None and len(ranking):
-        cols = ["effect", "key_element", "gap_diagnose_before", "gap_diagnose_after", "gap_holdout_before",
-                "gap_holdout_after", "reduction", "chi2_holdout_before", "chi2_holdout_after",
-                "delta_chi2", "delta_chi2_signature", "delta_chi2_lower", "delta_chi2_threshold",
-                "chi2_critical", "delta_chi2_lower_vs_recalibrated", "significant", "within_margin",
-                "evidence_all_bundles"]
-        cols = [c for c in cols if c in ranking.columns]
-        sig = pd.DataFrame([(n, EFFECTS[n].key_element, SIGNATURES[n],
-                             ", ".join(f"{s}/{f}" for s, f in sorted(SIGNATURE_ROWS[n])))
-                            for n in ranking.effect],
-                           columns=["effect", "key element", "where it should show", "credited features"])
-        ctl = ""
-        if control:
-            ctl = ("<p><b>Judged against a control.</b> The base calibration sees only the calibrate "
-                   "bundles, so the structure of the other rigs (" + html.escape(", ".join(
-                       control["parameters"])) + ") is not determined by it. Every candidate re-fits "
-                   "these base parameters together with its own on calibrate + diagnose, and so does "
-                   f"a control <i>{CONTROL}</i> (base re-fit only, no effect, same freedom and "
-                   "budget; where a candidate's re-fitted values fit these bundles better without "
-                   "the effect, the control takes them): "
-                   + html.escape(", ".join(f"{k} = {v:.4g}" for k, v in control["parameters"].items()))
-                   + f"; its gap: diagnose {control['gap']['diagnose']:.3g}, holdout "
-                   f"{control['gap']['holdout']:.3g} (base: {gaps.get('diagnose', float('nan')):.3g}, "
-                   f"{gaps.get('holdout', float('nan')):.3g}). The 'before' gaps, reductions and "
-                   "the significance rule below are relative to this control, so a candidate wins "
-                   "only for what its own physics adds to the re-fitted base.</p>")
-        sections.append(("Which: candidate effects", ctl + report._table(ranking[cols])
-                         + "<p>What each candidate is expected to change:</p>" + report._table(sig)
-                         + "<p>Parameters fitted on calibrate + diagnose bundles only. A base "
-                         "parameter the calibration bends to absorb a candidate's effect on the calibrate "
-                         "bundles (a sagging battery looks like a stronger motor droop) is re-calibrated "
-                         "there with the effect on, at every fitted value of the effect (last column; "
-                         "only if the calibration fitted it):</p>"
-                         + report._table(pd.DataFrame(
-                             [(r.effect, r.parameters, _profiled(r.effect, r.parameters))
-                              for r in ranking.itertuples()],
-                             columns=["effect", "fitted parameters", "re-calibrated with the effect on"]))))
-        stab = doc.get("stability")
-        if stab:
-            sections.append((f"How sure: {stab['effect']} drawn again", "<p>" + html.escape(
-                stability_sentence(stab)) + " The impact regimes are chaotic in the parameters, so one "
-                "simulated holdout is one draw of the prediction; the rule's bootstrap resamples the "
-                "measured impacts only. The verdict stays the ranking's.</p>" + report._table(
-                    pd.DataFrame(stab["points"]).rename(columns={"relative_change": "changed by"}))))
-        before = f"control {CONTROL}" if control else "base"
-        figs.append(("How far: gap before and after",
-                     figures.gap_figure(out_dir / "gaps.png", ranking, before=before),
-                     f"Excess gap G per bundle set (How to read this); dashed/dotted lines: the {before} "
-                     "(the 'before' of every candidate); bold: significant by the rule."))
-        if far is not None:
-            figs.append((f"How far: per feature, {far['before']} vs with {best}",
-                         figures.feature_gap_figure(out_dir / "gap_features.png", far["per_feature"], best,
-                                                    far["before"]),
-                         f"Excess gap G of each feature over the rows of a bundle set, before (the "
-                         f"{far['before']}) and with {best} (diagnosis.json: how_far); the features with "
-                         "the largest gap before."))
-        if cand_tables and best in cand_tables:
-            per = loc[["bundle", "state", "feature", "z", "z_se"]].merge(
-                cand_tables[best][["bundle", "state", "feature", "z", "z_se"]],
-                on=["bundle", "state", "feature"], suffixes=("_base", f"_with_{best}"))
-            per["role"] = [case.role(b) if case else "" for b in per.bundle]
-            per = per[["bundle", "role", "state", "feature", "z_base", f"z_with_{best}", "z_se_base",
-                       f"z_se_with_{best}"]]
-            sections.append((f"How far: per feature, base vs base + {best}",
-                             report._table(per.head(30)) + "<p>The 30 largest base discrepancies; the full "
-                             "table is gap_per_feature.csv beside this report.</p>"))
-            write_text(out_dir / "gap_per_feature.csv", per.to_csv(index=False))
-        if cand_tables:
-            # every candidate's rows, so a reader (or a re-ranking) sees what each one changed
-            long = pd.concat([t.assign(candidate=n, credited=signature_mask(t, n) if n in SIGNATURE_ROWS
-                                       else False) for n, t in {"base": loc, **cand_tables}.items()],
-                             ignore_index=True)
-            write_text(out_dir / "candidates.csv", long.to_csv(index=False))
-        tabs = {"base": loc, **({f"base + {verdict}": cand_tables[verdict]}
-                                if cand_tables and verdict in cand_tables else {})}
-        figs.append(("Measured vs base vs base + effect, per state",
-                     figures.z_by_state_figure(out_dir / "z_states.png", tabs, list(measured), roles),
-                     "Grey band: within measured scatter."))
+        parts = _ranking_parts(out_dir, doc, ranking, loc, gaps, control, far, cand_tables or {},
+                               case, list(measured), roles, verdict)
+        sections += parts[0]
+        figs += parts[1]
     if msegs:
         figs.append(("Signals", figures.signals_figure(out_dir / "signals.png", msegs,
                                                        {k: v for k, v in simsegs.items() if v}),
@@ -179,8 +90,145 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
     if len(loc):
         write_text(out_dir / "localisation.csv", loc.to_csv(index=False))
     hpath = report.write_html(out_dir / "report.html", doc, sections=sections, figures=figs,
-                              appendix=method)
+                              appendix=[("How to read this", _method_html(doc))])
     return Outcome(doc, jpath, hpath, missing)
+
+
+def _how_far(case: Case | None, loc: pd.DataFrame, best: str | None,
+             cand_tables: Mapping[str, pd.DataFrame] | None, control: Mapping | None) -> dict | None:
+    """how_far.py for the best candidate, against what the ranking judges by: the control
+    where there is one, else the base."""
+    if not (best and cand_tables and best in cand_tables and case is not None):
+        return None
+    ref = cand_tables[CONTROL] if control and CONTROL in cand_tables else loc
+    return {"effect": best, "before": CONTROL if control else "base",
+            **how_far(loc, ref, cand_tables[best], {s: case.names(s) for s in report.SETS})}
+
+
+def _case_html(case: Case, msegs: Mapping[str, Segmentation]) -> str:
+    rows = [(n, case.role(n), b.meta.rig, b.meta.speed, f"{b.meta.sample_rate_hz:g}",
+             len(msegs[n].main) if n in msegs else "–") for n, b in case.bundles.items()]
+    return (report._table(pd.DataFrame(
+        rows, columns=["bundle", "role", "rig", "speed", "sample rate [Hz]", "main impacts"]))
+        + "<p>calibrate: base parameters may be fitted here; diagnose: where the gap is located and "
+          "candidate parameters are fitted; holdout: never fitted, the gap reduction is judged "
+          "here.</p>")
+
+
+def _where_html(loc: pd.DataFrame) -> str:
+    show = loc.head(30).copy()
+    show["description"] = [DESCRIPTIONS.get((s, f), ("", ""))[1] for s, f in zip(show.state, show.feature)]
+    return report._table(show)
+
+
+def _method_html(doc: Mapping) -> str:
+    states = "; ".join(f"{s}: {text}" for s, (_, text) in STATES.items())
+    return (f"<p>{html.escape(report.GAP_DEFINITION)}</p><p>States: {html.escape(states)}.</p>"
+            f"<p>Significance: {html.escape(doc['significance_rule'])}.</p>")
+
+
+RANKING_COLUMNS = ["effect", "key_element", "gap_diagnose_before", "gap_diagnose_after", "gap_holdout_before",
+                   "gap_holdout_after", "reduction", "chi2_holdout_before", "chi2_holdout_after",
+                   "delta_chi2", "delta_chi2_signature", "delta_chi2_lower", "delta_chi2_threshold",
+                   "chi2_critical", "delta_chi2_lower_vs_recalibrated", "significant", "within_margin",
+                   "evidence_all_bundles"]
+
+
+def _ranking_parts(out_dir: Path, doc: Mapping, ranking: pd.DataFrame, loc: pd.DataFrame,
+                   gaps: Mapping[str, float], control: Mapping | None, far: Mapping | None,
+                   cand_tables: Mapping[str, pd.DataFrame], case: Case | None, bundles: list[str],
+                   roles: Mapping[str, str], verdict: str
+                   ) -> tuple[list[tuple[str, str]], list[tuple[str, Path, str]]]:
+    """The report's sections and figures about the candidates, and the CSV tables beside it."""
+    best = str(ranking.effect.iloc[0])
+    sections = [("Which: candidate effects", _candidates_html(ranking, control, gaps))]
+    stab = doc.get("stability")
+    if stab:
+        sections.append((f"How sure: {stab['effect']} drawn again", _stability_html(stab)))
+    before = f"control {CONTROL}" if control else "base"
+    figs = [("How far: gap before and after",
+             figures.gap_figure(out_dir / "gaps.png", ranking, before=before),
+             f"Excess gap G per bundle set (How to read this); dashed/dotted lines: the {before} "
+             "(the 'before' of every candidate); bold: significant by the rule.")]
+    if far is not None:
+        figs.append((f"How far: per feature, {far['before']} vs with {best}",
+                     figures.feature_gap_figure(out_dir / "gap_features.png", far["per_feature"], best,
+                                                far["before"]),
+                     f"Excess gap G of each feature over the rows of a bundle set, before (the "
+                     f"{far['before']}) and with {best} (diagnosis.json: how_far); the features with "
+                     "the largest gap before."))
+    if best in cand_tables:
+        sections.append((f"How far: per feature, base vs base + {best}",
+                         _per_feature_html(out_dir, loc, cand_tables[best], best, case)))
+    if cand_tables:
+        # every candidate's rows, so a reader (or a re-ranking) sees what each one changed
+        long = pd.concat([t.assign(candidate=n, credited=signature_mask(t, n) if n in SIGNATURE_ROWS
+                                   else False) for n, t in {"base": loc, **cand_tables}.items()],
+                         ignore_index=True)
+        write_text(out_dir / "candidates.csv", long.to_csv(index=False))
+    tabs = {"base": loc, **({f"base + {verdict}": cand_tables[verdict]} if verdict in cand_tables else {})}
+    figs.append(("Measured vs base vs base + effect, per state",
+                 figures.z_by_state_figure(out_dir / "z_states.png", tabs, bundles, roles),
+                 "Grey band: within measured scatter."))
+    return sections, figs
+
+
+def _candidates_html(ranking: pd.DataFrame, control: Mapping | None, gaps: Mapping[str, float]) -> str:
+    cols = [c for c in RANKING_COLUMNS if c in ranking.columns]
+    sig = pd.DataFrame([(n, EFFECTS[n].key_element, SIGNATURES[n],
+                         ", ".join(f"{s}/{f}" for s, f in sorted(SIGNATURE_ROWS[n])))
+                        for n in ranking.effect],
+                       columns=["effect", "key element", "where it should show", "credited features"])
+    return (_control_html(control, gaps) + report._table(ranking[cols])
+            + "<p>What each candidate is expected to change:</p>" + report._table(sig)
+            + "<p>Parameters fitted on calibrate + diagnose bundles only. A base "
+            "parameter the calibration bends to absorb a candidate's effect on the calibrate "
+            "bundles (a sagging battery looks like a stronger motor droop) is re-calibrated "
+            "there with the effect on, at every fitted value of the effect (last column; "
+            "only if the calibration fitted it):</p>"
+            + report._table(pd.DataFrame(
+                [(r.effect, r.parameters, _profiled(r.effect, r.parameters)) for r in ranking.itertuples()],
+                columns=["effect", "fitted parameters", "re-calibrated with the effect on"])))
+
+
+def _control_html(control: Mapping | None, gaps: Mapping[str, float]) -> str:
+    if not control:
+        return ""
+    return ("<p><b>Judged against a control.</b> The base calibration sees only the calibrate "
+            "bundles, so the structure of the other rigs (" + html.escape(", ".join(
+                control["parameters"])) + ") is not determined by it. Every candidate re-fits "
+            "these base parameters together with its own on calibrate + diagnose, and so does "
+            f"a control <i>{CONTROL}</i> (base re-fit only, no effect, same freedom and "
+            "budget; where a candidate's re-fitted values fit these bundles better without "
+            "the effect, the control takes them): "
+            + html.escape(", ".join(f"{k} = {v:.4g}" for k, v in control["parameters"].items()))
+            + f"; its gap: diagnose {control['gap']['diagnose']:.3g}, holdout "
+            f"{control['gap']['holdout']:.3g} (base: {gaps.get('diagnose', float('nan')):.3g}, "
+            f"{gaps.get('holdout', float('nan')):.3g}). The 'before' gaps, reductions and "
+            "the significance rule below are relative to this control, so a candidate wins "
+            "only for what its own physics adds to the re-fitted base.</p>")
+
+
+def _stability_html(stab: Mapping) -> str:
+    return ("<p>" + html.escape(stability_sentence(stab)) + " The impact regimes are chaotic in the "
+            "parameters, so one simulated holdout is one draw of the prediction; the rule's bootstrap "
+            "resamples the measured impacts only. The verdict stays the ranking's.</p>" + report._table(
+                pd.DataFrame(stab["points"]).rename(columns={"relative_change": "changed by"})))
+
+
+def _per_feature_html(out_dir: Path, loc: pd.DataFrame, with_best: pd.DataFrame, best: str,
+                      case: Case | None) -> str:
+    """The largest base discrepancies beside the best candidate's; the whole table goes to
+    gap_per_feature.csv."""
+    per = loc[["bundle", "state", "feature", "z", "z_se"]].merge(
+        with_best[["bundle", "state", "feature", "z", "z_se"]],
+        on=["bundle", "state", "feature"], suffixes=("_base", f"_with_{best}"))
+    per["role"] = [case.role(b) if case else "" for b in per.bundle]
+    per = per[["bundle", "role", "state", "feature", "z_base", f"z_with_{best}", "z_se_base",
+               f"z_se_with_{best}"]]
+    write_text(out_dir / "gap_per_feature.csv", per.to_csv(index=False))
+    return (report._table(per.head(30)) + "<p>The 30 largest base discrepancies; the full "
+            "table is gap_per_feature.csv beside this report.</p>")
 
 
 def _profiled(effect: str, fitted: Mapping[str, float]) -> str:

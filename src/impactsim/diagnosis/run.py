@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Mapping
-from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -17,10 +17,10 @@ from tqdm import tqdm
 
 from ..measurement.case import Case
 from . import report
+from .candidates import CandidateFits
 from .checkpoint import Checkpoint, signature
 from .effects import CONTROL, EFFECTS, refit_space
 from .features import Features
-from .fit import fit_effect
 from .inputs import read_inputs
 from .localisation import gap, localise
 from .pipeline import SIGNALS, bundle_features, simulated_bundle
@@ -95,302 +95,226 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     case_dir, out_dir = Path(case_dir).resolve(), Path(out_dir).resolve()
     inputs = read_inputs(case_dir, reference=Path(reference).resolve() if reference else None,
                          skip_bad_bundles=skip_bad_bundles, progress=progress)
-    case, measured, msegs = inputs.case, inputs.measured, inputs.segmentations
+    case, measured = inputs.case, inputs.measured
     missing: list[str] = list(inputs.notes)
     metas = {n: b.meta for n, b in case.bundles.items()}
     noise = noise_levels(case)
-
-    base: dict[str, Features] = {}
-    bsegs: dict[str, Segmentation] = {}
-    simulate = None
-    ckpt: Checkpoint | None = None
-    base_label = "base"
-    base_params: dict[str, float] = {}
-    calibrated_on: list[str] = []
-    calibration: dict = {}
     if inputs.reference is not None:
-        ref = inputs.reference
-        for name, b in ref.bundles.items():
-            if name in measured:
-                bsegs[name], base[name] = bundle_features(b)
-        base_label = f"reference {ref.name}"
-        missing.append(f"compared against the measured case {ref.name} instead of a simulation: "
-                       "no calibration, no candidate ranking")
+        base = _reference_base(inputs.reference, measured, missing)
         fit = False
     elif simulator_factory is None:
         missing.append("no simulator: localisation and ranking need simulated bundles")
+        base = BaseRun()
     else:
         simulate = simulator_factory(case)
-        options = {"simulator": _describe(simulate), "calibrator": _describe(calibrator), "fit": fit,
-                   "max_evaluations": max_evaluations, "effects": effects, "n_boot": n_boot,
+        options = {"fit": fit, "max_evaluations": max_evaluations, "effects": effects, "n_boot": n_boot,
                    "refit_base": refit_base}
-        sig = signature(case_dir, _fmus_of(simulate), options, exclude=out_dir)
-        ckpt = Checkpoint(out_dir / "checkpoint", sig, resume=resume)
-        if resume and ckpt.done() and progress:
-            tqdm.write(f"resuming from {ckpt.folder}: {', '.join(ckpt.done())} already done")
-        saved, n0 = ckpt.load("calibration"), len(missing)
-        if saved is not None:
-            base_params, calibrated_on, calibration, cal_missing = saved
-            missing += cal_missing
-        elif calibrator is None:
-            missing.append("base model not re-calibrated on the calibrate bundles (no calibrator, e.g. "
-                           "--no-calibrate): FMU default parameters are the base")
-        else:
-            try:
-                cal = calibrator(case, simulate)
-                # a plain mapping, or a calibration result that says what it used and kept
-                base_params = dict(getattr(cal, "parameters", cal))
-                calibrated_on = list(getattr(cal, "calibrated_on", case.calibrate))
-                if hasattr(cal, "kept"):
-                    calibration = {"kept": list(cal.kept), "targets": cal.targets,
-                                   "features_before": cal.before, "features_after": cal.after,
-                                   "simulated_runs": cal.simulated_runs, "notes": list(cal.notes)}
-            except Exception as e:  # noqa: BLE001 - any calibration failure ends in a partial report
-                missing.append(f"base calibration failed ({type(e).__name__}: {e}): FMU defaults used")
-        if saved is None:
-            ckpt.save("calibration", (base_params, calibrated_on, calibration, missing[n0:]))
-        try:
-            sims = simulate(base_params)
-            for name, out in tqdm(sims.items(), desc="base features", disable=not progress):
-                if name in measured:
-                    bsegs[name], base[name] = simulated_bundle(out, metas[name], noise_abs=noise[name])
-        except (SimulationError, ValueError) as e:
-            missing.append(f"base simulation failed: {e}")
-            simulate = None
+        ckpt = _checkpoint(case_dir, out_dir, simulate, calibrator, options, resume, progress)
+        base = _calibrated_base(case, simulate, calibrator, ckpt, metas, noise, measured, progress, missing)
     # sigma of every row from the measurement and the base simulation, fixed for all candidates
-    sigma_base = sigmas(measured, base)
-    loc = localise(measured, base, sigma_base)
+    sigma_base = sigmas(measured, base.features)
+    loc = localise(measured, base.features, sigma_base)
     gaps = {r: gap(loc, case.names(r)) for r in report.SETS}
-
-    ranking = None
-    verdict = "none"
-    stab: dict | None = None
-    control: dict | None = None
-    cand_tables: dict[str, pd.DataFrame] = {}
-    csegs: dict[str, dict[str, Segmentation]] = {}
-    if fit and simulate is not None:
-        status = FitProgress()
-        simulate = status.counting(simulate)
-        fit_b = [b for b in case.names("calibrate", "diagnose") if b in measured]
-        hold = [b for b in case.holdout if b in measured]
-        cands, params = {}, {}
-        names = effects or list(EFFECTS)
-        rigs = {metas[b].rig for b in fit_b}
-        for name in [n for n in names if not rigs & set(EFFECTS[n].rigs)]:
-            missing.append(f"{name}: acts on no fitting bundle's rig, not tried")
-        names = [n for n in names if rigs & set(EFFECTS[n].rigs)]
-        refit: dict[str, tuple[float, float, float]] = {}
-        if refit_base:
-            defaults: dict[str, float] = {}
-            for rig in rigs:
-                defaults.update(fmu_defaults(rig))
-            refit = refit_space(rigs, base_params, defaults)
-        def acting(rigs_: set[str], bundles: list[str]) -> tuple[list[str], dict[str, Features]]:
-            """The bundles on rigs the fit can change, and the base features of the others: a run
-            on a rig neither the effect nor the re-fit acts on is the base run (the FMU drops
-            parameters it does not have), so it is not simulated again."""
-            on = [b for b in bundles if metas[b].rig in rigs_]
-            return on, {b: base[b] for b in bundles if b not in on and b in base}
-
-        def budget(fit_on: list[str], n_own: int = 1, n_refit: int = 0) -> int:
-            """max_evaluations counts simulations of all fitting bundles: a fit that simulates
-            only some of them (the others are base runs) gets as many more evaluations as that
-            saves, e.g. 3x for an effect of the bolted rig alone; and at least max_evaluations
-            per own parameter and half that per re-fitted base one. Six for two parameters is a
-            3-point grid on each and nothing else: the anvil torsion mode, which acts on both
-            rigs, stopped on that cross at the grid's k_t and jaw_fraction's bound on both
-            benchmark sets; with 12, its re-fitted bolt-head inertia never moved from the
-            control's value, which had absorbed part of the mode (0.68 of the truth); with 18
-            it reached 0.81 and the fit's chi²/N went from 20.0 to 14.9 (24 found the same).
-            Not max_evaluations per re-fitted one as well (tried on the first benchmark set,
-            benchmarks/README.md): its TFP case came right (the fit's rise 0.094 -> 0.152, truth
-            0.22), but every case took 5-37 % longer (the anvil's 652 s; ex_none 17 min against
-            12.8, its bolted runs are the slow ones) and the anvil fit, better on the fitting
-            bundles, kept less of the holdout (reduction 0.72 -> 0.51, two runners-up within
-            its margin)."""
-            return max(1, max_evaluations * len(fit_b) // max(1, len(fit_on)),
-                       max_evaluations * n_own + max_evaluations // 2 * n_refit)
-
-        def holdout_run(params: Mapping[str, float], bundles: list[str]
-                        ) -> tuple[dict[str, Segmentation], dict[str, Features]]:
-            """Segmentations and features of the holdout `bundles` simulated with `params`."""
-            segs, feats = {}, {}
-            for b, out in simulate(params, bundles).items():
-                segs[b], feats[b] = simulated_bundle(out, metas[b], noise_abs=noise[b])
-            return segs, feats
-
-        def best_control(ctl: dict, fitted: list[Mapping[str, float]], names_: list[str]) -> dict:
-            """The control at its own re-fitted base values or at any candidate's, whichever fits
-            the fitting bundles best, without an effect. A candidate's search refines the same
-            base parameters with a budget of its own; where it finds better values, the control
-            could have had them too, and the candidate must not be credited with them. On
-            ex_stribeck the hand reaction, at the same grip as before, moved the control's
-            bolt-head inertia off its bound (3.6e-5 against 3e-5) and became significant by 163
-            holdout delta chi², with the hand itself doing nothing at the socket."""
-            fit_on, kept = acting(refit_rigs, fit_b)
-            hold_on, kept_h = acting(refit_rigs, hold)
-            own = tuple(ctl["parameters"][k] for k in names_)
-            values = [v for v in dict.fromkeys(tuple(f.get(k, ctl["parameters"][k]) for k in names_)
-                                               for f in fitted) if v != own]
-
-            def at(v: tuple[float, ...]) -> tuple[float, dict[str, float], dict[str, Features]]:
-                try:
-                    r = fit_effect(None, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas,
-                                   fit_on, {**base_params, **dict(zip(names_, v))}, noise_abs=noise,
-                                   sigma=sigma_base)
-                except (SimulationError, ValueError):  # a corner only the candidate's effect runs in
-                    return float("inf"), dict(zip(names_, v)), {}
-                return r.chi2_per_row, dict(zip(names_, v)), r.features
-
-            with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:  # ctypes drops the GIL
-                runs = list(pool.map(at, values))
-            best = min(runs, key=lambda r: r[0], default=None)
-            if best is None or not best[0] < ctl["chi2_fit"]:
-                return ctl
-            csegs[CONTROL], hold_f = holdout_run({**base_params, **best[1]}, hold_on)
-            return {"parameters": best[1], "chi2_fit": best[0],
-                    "features": {**kept, **kept_h, **best[2], **hold_f}}
-
-        refit_rigs = {k.split(":", 1)[0] for k in refit}
-        saved = ckpt.load("control") if refit else None
-        if saved is not None:
-            control, segs0, refit, refit_rigs, ctl_missing = saved
-            if segs0 is not None:  # None: the control had failed
-                csegs[CONTROL] = segs0
-            missing += ctl_missing
-        elif refit:
-            # the control first: the same base re-fit, no effect; candidates start from its values
-            bar0 = tqdm(total=1, desc=f"control {CONTROL} ({', '.join(refit)})", disable=not progress)
-            status.bar = None if bar0.disable else bar0
-            n0 = len(missing)
-            try:
-                fit_on, kept = acting(refit_rigs, fit_b)
-                hold_on, kept_h = acting(refit_rigs, hold)
-                res0 = fit_effect(None, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
-                                  base_params, max_evaluations=budget(fit_on), noise_abs=noise,
-                                  refit=refit, sigma=sigma_base, workers=workers)
-                csegs[CONTROL], hold_f = holdout_run({**base_params, **res0.parameters}, hold_on)
-                control = {"parameters": res0.parameters, "chi2_fit": res0.chi2_per_row,
-                           "features": {**kept, **kept_h, **res0.features, **hold_f}}
-                refit = {n: (res0.parameters[n], lo, hi) for n, (_, lo, hi) in refit.items()}
-            except (SimulationError, ValueError) as e:
-                missing.append(f"base re-fit control failed ({e}): candidates fitted without base re-fit")
-                refit = {}
-                refit_rigs = set()
-            ckpt.save("control", (control, csegs.get(CONTROL), refit, refit_rigs, missing[n0:]))
-            bar0.update(1)
-            status.bar = None
-            bar0.close()
-
-        def plan(name: str) -> tuple[list[str], dict[str, Features], list[tuple[str, float]], int]:
-            """A candidate's fitting bundles (those on rigs it or the re-fit acts on), the base
-            features of the others, its profiled parameters and its budget."""
-            eff = EFFECTS[name]
-            fit_on, kept = acting(set(eff.rigs) | refit_rigs, fit_b)
-            # only a calibrated value can have absorbed the effect (fit.py, above PROFILE_POINTS);
-            # it is re-calibrated on the calibrate bundles with the effect on
-            prof = [(n, float(base_params[n])) for n in eff.profile if n in base_params]
-            # a profiled evaluation is itself a fit of the profiled parameters (7-17 runs of
-            # the calibrate bundles): the re-fitted ones are not counted there
-            n_refit = 0 if prof else len(refit)
-            return fit_on, kept, prof, budget(fit_on, len(eff.parameters), n_refit)
-
-        def try_one(name: str) -> tuple[str, object]:
-            saved = ckpt.load(f"candidate_{name}")
-            if saved is None:
-                status.started(name)
-                try:
-                    saved = fit_one(name)
-                finally:
-                    status.finished(name)
-                ckpt.save(f"candidate_{name}", saved)
-            return saved
-
-        def fit_one(name: str) -> tuple[str, object]:
-            eff = EFFECTS[name]
-            try:
-                fit_on, kept, prof, n_eval = plan(name)
-                hold_on, kept_h = acting(set(eff.rigs) | refit_rigs, hold)
-                res = fit_effect(eff, lambda p, bs=None: simulate(p, bs or fit_on), measured, metas, fit_on,
-                                 base_params, max_evaluations=n_eval, noise_abs=noise, refit=refit,
-                                 sigma=sigma_base, profile=prof, profile_bundles=case.calibrate)
-                segs, hold_f = holdout_run({**base_params, eff.flag: 1.0, **res.parameters}, hold_on)
-                feats = {**kept, **kept_h, **res.features, **hold_f}
-                ref = None
-                if res.reference is not None:  # the magnitude-0 point of a profiled fit (ranking.py)
-                    _, zero = holdout_run({**base_params, eff.flag: 1.0, **res.reference}, hold_on)
-                    ref = {**kept, **kept_h, **res.reference_features, **zero}
-                return name, (feats, res.parameters, segs, ref)
-            except (SimulationError, ValueError) as e:
-                return name, f"{name}: fit failed: {e}"
-
-        def cost(name: str) -> int:
-            """Bundle simulations a candidate's fit is expected to take: its budget times the
-            bundles it runs, and a profiled evaluation's profile (about 7 runs of the calibrate
-            bundles per profiled parameter)."""
-            fit_on, _, prof, n_eval = plan(name)
-            return n_eval * (len(fit_on) + 7 * len(prof) * len(case.calibrate))
-
-        def stability_of(name: str) -> dict:
-            """stability.py for `name`, ranked as rank_candidates ranks it (alone: its row does
-            not depend on the other candidates)."""
-            eff = EFFECTS[name]
-            hold_on, _ = acting(set(eff.rigs) | refit_rigs, hold)
-            bar = tqdm(total=len(PERTURBATIONS), desc=f"stability of {name}", disable=not progress)
-
-            def predict(p: Mapping[str, float]) -> dict[str, Features]:
-                f = holdout_run({**base_params, eff.flag: 1.0, **p}, hold_on)[1]
-                bar.update(1)
-                return f
-
-            def rank_one(f: Mapping[str, Features]) -> pd.Series:
-                return rank_candidates(measured, base, {name: f}, diagnose=case.diagnose, holdout=hold,
-                                       parameters={name: params[name]}, n_boot=n_boot, sigma=sigma_base,
-                                       control=control["features"] if control else None,
-                                       references={name: refs[name]} if name in refs else None).table.iloc[0]
-            try:
-                return verdict_stability(name, params[name], predict, rank_one, cands[name])
-            finally:
-                bar.close()
-
-        refs: dict[str, dict[str, Features]] = {}
-        # the costliest fits first, so that no worker idles at the end while one long fit runs
-        # alone (the clearance, with two profiled parameters, had started last)
-        done = dict(_parallel(try_one, sorted(names, key=cost, reverse=True), workers, progress, status))
-        for name, out in ((n, done[n]) for n in names):
-            if isinstance(out, str):
-                missing.append(out)
-            else:
-                cands[name], params[name], csegs[name], ref = out
-                if ref is not None:
-                    refs[name] = ref
-        if control and cands:
-            control = best_control(control, [params[n] for n in names if n in params], list(refit))
-        if cands:
-            rk = rank_candidates(measured, base, cands, diagnose=case.diagnose, holdout=hold,
-                                 parameters=params, n_boot=n_boot, sigma=sigma_base,
-                                 control=control["features"] if control else None, references=refs)
-            ranking, verdict = rk.table, rk.verdict
-            cand_tables = {n: localise(measured, f, sigma_base) for n, f in cands.items()}
-            if control:
-                cand_tables[CONTROL] = localise(measured, control["features"], sigma_base)
-                control["gap"] = {r: gap(cand_tables[CONTROL], case.names(r)) for r in report.SETS}
-            top = str(ranking.effect.iloc[0])
-            if stability and top in cands:
-                try:
-                    stab = stability_of(top)
-                except (SimulationError, ValueError) as e:
-                    missing.append(f"stability of {top} not checked: {e}")
-    elif simulate is not None:
+    d = Decision()
+    if fit and base.simulate is not None:
+        d = _fit_and_rank(case, measured, metas, noise, base, sigma_base, missing, effects=effects,
+                          max_evaluations=max_evaluations, refit_base=refit_base, workers=workers,
+                          progress=progress, n_boot=n_boot, stability=stability)
+    elif base.simulate is not None:
         missing.append("candidate effects not fitted (--no-fit)")
-    out = finish(out_dir, case.name, case, measured, msegs, loc, ranking, verdict, missing,
-                 {base_label: bsegs, **({verdict: csegs[verdict]} if verdict in csegs else {})},
-                 gaps=gaps, cand_tables=cand_tables, base_params=base_params,
-                 calibrated_on=calibrated_on, calibration=calibration, control=control,
-                 stability=stab, left_out=inputs.left_out)
-    if ckpt is not None:  # the report holds everything now
-        ckpt.remove()
+    shown = {base.label: base.segmentations,
+             **({d.verdict: d.segmentations[d.verdict]} if d.verdict in d.segmentations else {})}
+    out = finish(out_dir, case.name, case, measured, inputs.segmentations, loc, d.ranking, d.verdict,
+                 missing, shown, gaps=gaps, cand_tables=d.tables, base_params=base.parameters,
+                 calibrated_on=base.calibrated_on, calibration=base.calibration, control=d.control,
+                 stability=d.stability, left_out=inputs.left_out)
+    if base.ckpt is not None:  # the report holds everything now
+        base.ckpt.remove()
     return out
+
+
+@dataclass
+class BaseRun:
+    """The base model a diagnosis compares with: its features and segmentations per bundle, how
+    it was made (a calibration's parameters, or a measured reference case), and the simulator
+    and checkpoint the later stages use (None without a simulator, or when the base failed)."""
+
+    features: dict[str, Features] = field(default_factory=dict)
+    segmentations: dict[str, Segmentation] = field(default_factory=dict)
+    label: str = "base"
+    parameters: dict[str, float] = field(default_factory=dict)
+    calibrated_on: list[str] = field(default_factory=list)
+    calibration: dict = field(default_factory=dict)
+    simulate: Callable | None = None
+    ckpt: Checkpoint | None = None
+
+
+@dataclass
+class Decision:
+    """What the candidate stage found: the ranking and verdict, how sure the best one is, the
+    control, every candidate's localisation table and its simulated holdout segmentations."""
+
+    ranking: pd.DataFrame | None = None
+    verdict: str = "none"
+    stability: dict | None = None
+    control: dict | None = None
+    tables: dict[str, pd.DataFrame] = field(default_factory=dict)
+    segmentations: dict[str, dict[str, Segmentation]] = field(default_factory=dict)
+
+
+def _reference_base(ref: Case, measured: Mapping[str, Features], missing: list[str]) -> BaseRun:
+    """A measured case with the same bundle names in place of the simulation."""
+    base = BaseRun(label=f"reference {ref.name}")
+    for name, b in ref.bundles.items():
+        if name in measured:
+            base.segmentations[name], base.features[name] = bundle_features(b)
+    missing.append(f"compared against the measured case {ref.name} instead of a simulation: "
+                   "no calibration, no candidate ranking")
+    return base
+
+
+def _checkpoint(case_dir: Path, out_dir: Path, simulate: Callable, calibrator: Calibrator | None,
+                options: Mapping, resume: bool, progress: bool) -> Checkpoint:
+    """The run's checkpoint, keyed by the case, the FMUs, the options and the code."""
+    options = {"simulator": _describe(simulate), "calibrator": _describe(calibrator), **options}
+    ckpt = Checkpoint(out_dir / "checkpoint", signature(case_dir, _fmus_of(simulate), options,
+                                                        exclude=out_dir), resume=resume)
+    if resume and ckpt.done() and progress:
+        tqdm.write(f"resuming from {ckpt.folder}: {', '.join(ckpt.done())} already done")
+    return ckpt
+
+
+def _calibration(case: Case, simulate: Callable, calibrator: Calibrator | None, ckpt: Checkpoint,
+                 missing: list[str]) -> tuple[dict[str, float], list[str], dict]:
+    """The base calibration on the calibrate bundles (checkpointed): its parameters, the bundles
+    it used and what it kept and moved. A failing calibration leaves the FMU defaults."""
+    saved, n0 = ckpt.load("calibration"), len(missing)
+    if saved is not None:
+        params, on, calibration, cal_missing = saved
+        missing += cal_missing
+        return params, on, calibration
+    params, on, calibration = {}, [], {}
+    if calibrator is None:
+        missing.append("base model not re-calibrated on the calibrate bundles (no calibrator, e.g. "
+                       "--no-calibrate): FMU default parameters are the base")
+    else:
+        try:
+            cal = calibrator(case, simulate)
+            # a plain mapping, or a calibration result that says what it used and kept
+            params = dict(getattr(cal, "parameters", cal))
+            on = list(getattr(cal, "calibrated_on", case.calibrate))
+            if hasattr(cal, "kept"):
+                calibration = {"kept": list(cal.kept), "targets": cal.targets,
+                               "features_before": cal.before, "features_after": cal.after,
+                               "simulated_runs": cal.simulated_runs, "notes": list(cal.notes)}
+        except Exception as e:  # noqa: BLE001 - any calibration failure ends in a partial report
+            missing.append(f"base calibration failed ({type(e).__name__}: {e}): FMU defaults used")
+    ckpt.save("calibration", (params, on, calibration, missing[n0:]))
+    return params, on, calibration
+
+
+def _calibrated_base(case: Case, simulate: Callable, calibrator: Calibrator | None, ckpt: Checkpoint,
+                     metas: Mapping, noise: Mapping, measured: Mapping[str, Features], progress: bool,
+                     missing: list[str]) -> BaseRun:
+    """The calibrated base simulated on every bundle, through each bundle's measurement chain."""
+    params, on, calibration = _calibration(case, simulate, calibrator, ckpt, missing)
+    base = BaseRun(parameters=params, calibrated_on=on, calibration=calibration, simulate=simulate,
+                   ckpt=ckpt)
+    try:
+        sims = simulate(params)
+        for name, out in tqdm(sims.items(), desc="base features", disable=not progress):
+            if name in measured:
+                base.segmentations[name], base.features[name] = simulated_bundle(
+                    out, metas[name], noise_abs=noise[name])
+    except (SimulationError, ValueError) as e:
+        missing.append(f"base simulation failed: {e}")
+        base.simulate = None
+    return base
+
+
+def _refit(rigs: set[str], base_params: Mapping[str, float]) -> dict[str, tuple[float, float, float]]:
+    defaults: dict[str, float] = {}
+    for rig in rigs:
+        defaults.update(fmu_defaults(rig))
+    return refit_space(rigs, base_params, defaults)
+
+
+def _fit_and_rank(case: Case, measured: Mapping[str, Features], metas: Mapping, noise: Mapping,
+                  base: BaseRun, sigma: Mapping[str, pd.Series], missing: list[str], *,
+                  effects: list[str] | None, max_evaluations: int, refit_base: bool, workers: int,
+                  progress: bool, n_boot: int, stability: bool) -> Decision:
+    """The control and every candidate that acts on a fitting bundle's rig fitted
+    (candidates.py), ranked on the holdout (ranking.py), the best one drawn again
+    (stability.py)."""
+    status = FitProgress()
+    fit_b = [b for b in case.names("calibrate", "diagnose") if b in measured]
+    rigs = {metas[b].rig for b in fit_b}
+    names = effects or list(EFFECTS)
+    missing += [f"{n}: acts on no fitting bundle's rig, not tried" for n in names
+                if not rigs & set(EFFECTS[n].rigs)]
+    names = [n for n in names if rigs & set(EFFECTS[n].rigs)]
+    fits = CandidateFits(case, measured, metas, noise, base.features, base.parameters, sigma,
+                         status.counting(base.simulate), base.ckpt, max_evaluations,
+                         _refit(rigs, base.parameters) if refit_base else {}, workers=workers,
+                         progress=progress, status=status, missing=missing)
+    fits.fit_control()
+    # the costliest fits first, so that no worker idles at the end while one long fit runs
+    # alone (the clearance, with two profiled parameters, had started last)
+    done = dict(_parallel(fits.try_one, sorted(names, key=fits.cost, reverse=True), workers, progress,
+                          status))
+    cands: dict[str, dict[str, Features]] = {}
+    params: dict[str, dict[str, float]] = {}
+    refs: dict[str, dict[str, Features]] = {}
+    for name, out in ((n, done[n]) for n in names):
+        if isinstance(out, str):
+            missing.append(out)
+            continue
+        cands[name], params[name], fits.segmentations[name], ref = out
+        if ref is not None:
+            refs[name] = ref
+    if fits.control and cands:
+        fits.best_control([params[n] for n in names if n in params])
+    d = Decision(control=fits.control, segmentations=fits.segmentations)
+    if not cands:
+        return d
+    control = fits.control["features"] if fits.control else None
+    rk = rank_candidates(measured, base.features, cands, diagnose=case.diagnose, holdout=fits.hold,
+                         parameters=params, n_boot=n_boot, sigma=sigma, control=control, references=refs)
+    d.ranking, d.verdict = rk.table, rk.verdict
+    d.tables = {n: localise(measured, f, sigma) for n, f in cands.items()}
+    if fits.control:
+        d.tables[CONTROL] = localise(measured, fits.control["features"], sigma)
+        fits.control["gap"] = {r: gap(d.tables[CONTROL], case.names(r)) for r in report.SETS}
+    top = str(d.ranking.effect.iloc[0])
+    if stability and top in cands:
+        try:
+            d.stability = _stability(top, fits, cands, params, refs, n_boot, progress)
+        except (SimulationError, ValueError) as e:
+            missing.append(f"stability of {top} not checked: {e}")
+    return d
+
+
+def _stability(name: str, fits: CandidateFits, cands: Mapping, params: Mapping, refs: Mapping,
+               n_boot: int, progress: bool) -> dict:
+    """stability.py for `name`, ranked as rank_candidates ranks it (alone: its row does not
+    depend on the other candidates)."""
+    bar = tqdm(total=len(PERTURBATIONS), desc=f"stability of {name}", disable=not progress)
+    holdout = fits.holdout_of(name)
+
+    def predict(p: Mapping[str, float]) -> dict[str, Features]:
+        f = holdout(p)
+        bar.update(1)
+        return f
+
+    def rank_one(f: Mapping[str, Features]) -> pd.Series:
+        return rank_candidates(fits.measured, fits.base, {name: f}, diagnose=fits.case.diagnose,
+                               holdout=fits.hold, parameters={name: params[name]}, n_boot=n_boot,
+                               sigma=fits.sigma, control=fits.control["features"] if fits.control else None,
+                               references={name: refs[name]} if name in refs else None).table.iloc[0]
+    try:
+        return verdict_stability(name, params[name], predict, rank_one, cands[name])
+    finally:
+        bar.close()
 
 
 def _fmus_of(simulate: object) -> list[Path]:

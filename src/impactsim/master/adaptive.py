@@ -19,6 +19,8 @@ refines the step around impacts without knowing where they are.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -37,109 +39,130 @@ def _concat(y: dict[str, np.ndarray], names: list[str]) -> np.ndarray:
     return np.concatenate([y[n] for n in names]) if names else np.zeros(0)
 
 
+@dataclass
+class _Views:
+    """The exchanged outputs and inputs as flat arrays, and the inputs a step ended with."""
+
+    y_all: Callable[[], np.ndarray]
+    u_all: Callable[[], np.ndarray]
+    u_end: Callable[[Any], np.ndarray]
+
+
+def _views(c: Coupler) -> _Views:
+    if isinstance(c, FlatCoupler):  # the flat arrays themselves: no concatenation per step
+        return _Views(lambda: c.Y.copy(), lambda: c.U, lambda e: c.U_end)
+    names = list(c.w.names)
+    return _Views(lambda: _concat(c.y, names), lambda: _concat(c.u, names),
+                  lambda e: _concat(e.u, names))
+
+
+@dataclass
+class _Trial:
+    """One tried macro step: its error estimate (<= 1: accept), the step-size factor it
+    proposes, the half-step sample of step doubling, the bonds' energy residual, the step's end."""
+
+    err: float
+    fac: float
+    samples: list[tuple[float, np.ndarray]]
+    de: np.ndarray
+    end: Any
+
+
+def _try_doubling(c: Coupler, h: float, step: StepFn, rec: Recorder, v: _Views, bonds: list,
+                  y_scale: np.ndarray, st: Settings, snap: Any) -> _Trial:
+    """One step of h against two of h/2 from the same snapshot; the half steps are kept."""
+    step(c, h)
+    y_full = v.y_all()
+    c.restore(snap)
+    de = np.zeros(len(bonds))
+    hh = 0.5 * h
+    end = step(c, hh)
+    de += energy_residual(c, bonds, end, hh) if bonds else 0.0
+    samples = [(c.t, rec.row(c.y))]
+    end = step(c, h - hh)
+    de += energy_residual(c, bonds, end, h - hh) if bonds else 0.0
+    y_half = v.y_all()
+    scale = st.atol + st.rtol * np.maximum(y_scale, np.abs(y_half))
+    err = float(np.max(np.abs(y_full - y_half) / scale)) if y_half.size else 0.0
+    return _Trial(err, 0.9 * max(err, 1e-10) ** (-1.0 / (2.0 + c.order)), samples, de, end)
+
+
+def _try_single(c: Coupler, h: float, step: StepFn, v: _Views, bonds: list,
+                u_scale: np.ndarray, st: Settings, prediction: bool) -> _Trial:
+    """One step of h; with `prediction`, the inputs used at its end against those exchanged
+    there (extrapolation of order p is off by O(h^(p+1)))."""
+    end = step(c, h)
+    de = np.zeros(len(bonds))
+    if bonds:
+        de += energy_residual(c, bonds, end, h)
+    err, fac = 0.0, 5.0
+    if prediction:
+        u_new = v.u_all()
+        scale = st.atol + st.rtol * np.maximum(u_scale, np.abs(u_new))
+        err = float(np.max(np.abs(v.u_end(end) - u_new) / scale)) if u_new.size else 0.0
+        fac = 0.9 * max(err, 1e-10) ** (-1.0 / (1.0 + c.order))
+    return _Trial(err, fac, [], de, end)
+
+
+def _with_energy(c: Coupler, t: _Trial, bonds: list, h: float, p_scale: float,
+                 st: Settings) -> float:
+    """The bonds' mean power mismatch over the step folded into the trial's error and factor
+    (it shrinks one order less than the coupled values); returns the largest bond power."""
+    powers = [abs(x) for b in bonds for x in c.bond_power(b, t.end.u, t.end.y)]
+    p_now = max(powers) if powers else 0.0
+    err_e = float(np.max(np.abs(t.de))) / h / (st.power_atol + st.rtol * max(p_scale, p_now))
+    t.fac = min(t.fac, 0.9 * max(err_e, 1e-10) ** (-1.0 / (1.0 + c.order)))
+    t.err = max(t.err, err_e)
+    return p_now
+
+
+def _next_step(remaining: float, h: float, st: Settings) -> float:
+    h = min(h, st.h_max)
+    return remaining if h >= remaining or remaining - h < 1e-3 * h else h
+
+
 def run_adaptive(c: Coupler, rec: Recorder, t1: float, st: Settings, step: StepFn,
                  progress: Progress) -> dict[str, Any]:
     use_doubling = st.error_estimate in ("doubling", "both")
-    use_prediction = st.error_estimate == "prediction"
     bonds = st.power_bonds if st.error_estimate in ("energy", "both") else []
     if st.error_estimate == "energy" and not bonds:
         raise ValueError("error_estimate='energy' needs settings.power_bonds")
-    q_doubling = 2.0 + c.order  # local error order of the step-doubling difference
-    q_energy = 1.0 + c.order  # the mean power mismatch shrinks one order less
-    q_prediction = 1.0 + c.order  # extrapolation of order p is off by O(h^(p+1))
-    if isinstance(c, FlatCoupler):  # the flat arrays themselves: no concatenation per step
-        def y_all() -> np.ndarray:
-            return c.Y.copy()
-
-        def u_all() -> np.ndarray:
-            return c.U
-
-        def u_end(e: Any) -> np.ndarray:
-            return c.U_end
-    else:
-        names = list(c.w.names)
-
-        def y_all() -> np.ndarray:
-            return _concat(c.y, names)
-
-        def u_all() -> np.ndarray:
-            return _concat(c.u, names)
-
-        def u_end(e: Any) -> np.ndarray:
-            return _concat(e.u, names)
-    y_scale = np.abs(y_all())
-    u_scale = np.abs(u_all())
-    p_scale = 0.0
+    v = _views(c)
+    y_scale, u_scale, p_scale = np.abs(v.y_all()), np.abs(v.u_all()), 0.0
     h = min(st.step, st.h_max)
     stop = rec.sample(c.t, c.y)
     accepted = rejected = 0
     sizes: list[float] = []
     errors: list[float] = []
     e_sum = np.zeros(len(st.power_bonds))
+    bond_index = [st.power_bonds.index(b) for b in bonds]
     while not stop and c.t < t1 * (1 - 1e-14) - 1e-300:
-        remaining = t1 - c.t
-        h = min(h, st.h_max)
-        if h >= remaining or remaining - h < 1e-3 * h:
-            h = remaining
-        t_start = c.t
-        snap = c.save()
-        err = 0.0
-        samples: list[tuple[float, np.ndarray]] = []
-        de = np.zeros(len(bonds))
-        if use_doubling:
-            step(c, h)
-            y_full = y_all()
-            c.restore(snap)
-            hh = 0.5 * h
-            end = step(c, hh)
-            de += energy_residual(c, bonds, end, hh) if bonds else 0.0
-            samples.append((c.t, rec.row(c.y)))
-            end = step(c, h - hh)
-            de += energy_residual(c, bonds, end, h - hh) if bonds else 0.0
-            y_half = y_all()
-            scale = st.atol + st.rtol * np.maximum(y_scale, np.abs(y_half))
-            err = float(np.max(np.abs(y_full - y_half) / scale)) if y_half.size else 0.0
-            fac = 0.9 * max(err, 1e-10) ** (-1.0 / q_doubling)
-        else:
-            end = step(c, h)
-            if bonds:
-                de += energy_residual(c, bonds, end, h)
-            fac = 5.0
-            if use_prediction:
-                u_new = u_all()
-                scale = st.atol + st.rtol * np.maximum(u_scale, np.abs(u_new))
-                err = float(np.max(np.abs(u_end(end) - u_new) / scale)) if u_new.size \
-                    else 0.0
-                fac = 0.9 * max(err, 1e-10) ** (-1.0 / q_prediction)
-        if bonds:
-            powers = [abs(v) for b in bonds for v in c.bond_power(b, end.u, end.y)]
-            p_now = max(powers) if powers else 0.0
-            err_e = float(np.max(np.abs(de))) / h / (st.power_atol + st.rtol * max(p_scale, p_now))
-            fac = min(fac, 0.9 * max(err_e, 1e-10) ** (-1.0 / q_energy))
-            err = max(err, err_e)
-        if err <= 1.0 or h <= st.h_min * (1 + 1e-9):
-            c.discard(snap)
-            c.t = t_start + h
-            # a stop condition met at the half step ends the run there: that is a
-            # communication point the slaves have passed through
-            stop = any(rec.append(ts, row) for ts, row in samples) or rec.sample(c.t, c.y)
-            np.maximum(y_scale, np.abs(c.Y if isinstance(c, FlatCoupler) else y_all()),
-                       out=y_scale)
-            np.maximum(u_scale, np.abs(u_all()), out=u_scale)
-            if bonds:
-                p_scale = max(p_scale, p_now)
-                idx = [st.power_bonds.index(b) for b in bonds]
-                e_sum[idx] += np.abs(de)
-            accepted += 1
-            sizes.append(h)
-            errors.append(err)
-            progress.to(c.t)
-            h = max(st.h_min, h * min(2.0, max(0.2, fac)))
-        else:
+        h = _next_step(t1 - c.t, h, st)
+        t_start, snap = c.t, c.save()
+        trial = (_try_doubling(c, h, step, rec, v, bonds, y_scale, st, snap) if use_doubling else
+                 _try_single(c, h, step, v, bonds, u_scale, st, st.error_estimate == "prediction"))
+        p_now = _with_energy(c, trial, bonds, h, p_scale, st) if bonds else 0.0
+        if not (trial.err <= 1.0 or h <= st.h_min * (1 + 1e-9)):  # a NaN estimate is rejected
             c.restore(snap)
             c.discard(snap)
             rejected += 1
-            h = max(st.h_min, h * min(0.9, max(0.1, fac)))
+            h = max(st.h_min, h * min(0.9, max(0.1, trial.fac)))
+            continue
+        c.discard(snap)
+        c.t = t_start + h
+        # a stop condition met at the half step ends the run there: that is a communication
+        # point the slaves have passed through
+        stop = any(rec.append(ts, row) for ts, row in trial.samples) or rec.sample(c.t, c.y)
+        np.maximum(y_scale, np.abs(c.Y if isinstance(c, FlatCoupler) else v.y_all()), out=y_scale)
+        np.maximum(u_scale, np.abs(v.u_all()), out=u_scale)
+        if bonds:
+            p_scale = max(p_scale, p_now)
+            e_sum[bond_index] += np.abs(trial.de)
+        accepted += 1
+        sizes.append(h)
+        errors.append(trial.err)
+        progress.to(c.t)
+        h = max(st.h_min, h * min(2.0, max(0.2, trial.fac)))
     return {"macro_steps": accepted, "rejected_steps": rejected, "step_sizes": np.array(sizes),
             "error_estimates": np.array(errors),
             "energy_residual": {bond_label(b): float(e)
