@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import shutil
 
 import pytest
@@ -93,3 +94,14 @@ def test_missing_cc2_file(tmp_path) -> None:
     with pytest.raises(ConfigError, match="C&C² file .* does not exist") as e:
         load_system(tmp_path / "system.yaml")
     assert str(tmp_path / "cc2.yaml") in str(e.value) and e.value.key == "cc2"
+
+
+def test_speed_levels_are_the_system_files_in_rev_per_min(tmp_path) -> None:
+    from impactsim.config import speed_levels
+
+    assert speed_levels() == {"slow": 10000.0, "medium": 12000.0, "fast": 16000.0}  # the paper's
+    text = (REPO_ROOT / "configs" / "system.yaml").read_text()
+    old = "    unit: rpm\n    levels: {slow: 10000, medium: 12000, fast: 16000}"
+    assert old in text
+    (tmp_path / "system.yaml").write_text(text.replace(old, "    unit: rad/s\n    levels: {slow: 1000}"))
+    assert speed_levels(tmp_path / "system.yaml") == {"slow": pytest.approx(1000 * 60 / (2 * math.pi))}

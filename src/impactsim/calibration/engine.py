@@ -17,12 +17,12 @@ from typing import Any, Protocol
 import numpy as np
 import pandas as pd
 
+from ..config.presets import speed_levels
 from ..cs_recording import extracted, record_cs
 from ..paths import FMUS
 from ..pulses import detect_pulses
 from .features import MeasurementChain, main_impacts, state_features
 
-SPEED_RPM = {"slow": 10000.0, "medium": 12000.0, "fast": 16000.0}
 HAMMER_OUTPUTS = ["measured_torque", "motor_speed", "hammer_speed", "anvil_speed", "hammer_travel",
                   "engagement", "top_force", "spring_force"]
 
@@ -74,10 +74,11 @@ class FmuEngine:
 
     def simulate(self, params: dict[str, float], speed: str, duration: float,
                  seed: int | None, outputs: list[str]) -> dict[str, np.ndarray]:
-        if speed not in SPEED_RPM:
-            raise EngineError(f"unknown speed '{speed}', expected one of {list(SPEED_RPM)}")
+        levels = speed_levels()
+        if speed not in levels:
+            raise EngineError(f"unknown speed '{speed}', expected one of {list(levels)}")
         path, md = extracted(Path(self.fmu))
-        start: dict[str, Any] = {"motor.n0_rpm": SPEED_RPM[speed], **self.fixed, **params}
+        start: dict[str, Any] = {"motor.n0_rpm": levels[speed], **self.fixed, **params}
         if self.rtol is not None:
             start["solver.rtol"] = self.rtol
         if seed is not None and self.seed_parameter:

@@ -11,8 +11,8 @@ FMUs' modelDescription on load.
 from .cc2 import KeyElement, Parameter
 from .errors import ConfigError
 from .loader import ConfiguredSystem, load_system
-from .presets import DEFAULT_SYSTEM, REPO_ROOT
+from .presets import DEFAULT_SYSTEM, REPO_ROOT, speed_levels
 from .validate import JOINT_INTERFACE
 
 __all__ = ["DEFAULT_SYSTEM", "JOINT_INTERFACE", "REPO_ROOT", "ConfigError", "ConfiguredSystem",
-           "KeyElement", "Parameter", "load_system"]
+           "KeyElement", "Parameter", "load_system", "speed_levels"]

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 from ..paths import CONFIGS, REPO
-from .schema import JointPreset, SystemFile
-from .yamlio import YamlDoc
+from . import units
+from .schema import JointPreset, SystemFile, parse_doc
+from .yamlio import YamlDoc, read_yaml
 
 REPO_ROOT = REPO
 DEFAULT_SYSTEM = CONFIGS / "system.yaml"
@@ -43,6 +45,18 @@ def speed_level(doc: YamlDoc, cfg: SystemFile, speed: str | None) -> tuple[str, 
         raise doc.error(key, f"unknown SPEED preset {name!r}{via}; choose from "
                         f"{', '.join(levels)}")
     return name, float(levels[name])
+
+
+@lru_cache(maxsize=8)
+def speed_levels(system_file: Path = DEFAULT_SYSTEM) -> dict[str, float]:
+    """The power levels of the system file (`presets.speed.levels`) in rev/min, the unit of the
+    hammer's `motor.n0_rpm`: the one definition of slow / medium / fast, for the monolithic
+    reference FMUs too."""
+    doc = read_yaml(Path(system_file))
+    sp = parse_doc(doc, SystemFile).presets.speed
+    if units.equivalent(sp.unit, "rev/min"):
+        return {k: float(v) for k, v in sp.levels.items()}
+    return {k: float(units.convert(v, sp.unit, "rev/min")) for k, v in sp.levels.items()}
 
 
 def joint_choice(doc: YamlDoc, cfg: SystemFile, joint: str | None) -> JointChoice | None:

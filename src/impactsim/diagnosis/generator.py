@@ -19,11 +19,12 @@ import numpy as np
 import yaml
 
 from ..atomic import write_text
+from ..config.presets import speed_levels
 from ..measurement import measurement_chain
 from ..measurement.chain import DEFAULT_FILTER
 from .effects import EFFECTS
 from .replicates import draw_phases
-from .simulation import SPEED_RPM, BundleRun, FmuSimulator
+from .simulation import BundleRun, FmuSimulator
 
 LAYOUT = {  # bundle: (rig, speed, sample rate, duration; bolted joint: the maximum)
     "hb_slow": ("hopkinson_bar", "slow", 50000.0, 1.0),
@@ -91,7 +92,7 @@ def _write_bundle(folder: Path, name: str, t: np.ndarray, sig: Mapping[str, np.n
     from ..pulses import detect_pulses
     n = int((detect_pulses(t, sig["torque_Nm"]).peak > 60.0).sum())
     meta = {"format": "impact-measurement/1", "rig": rig, "speed": speed,
-            "motor_speed_rpm": int(SPEED_RPM[speed]), "sample_rate_hz": int(fs),
+            "motor_speed_rpm": int(speed_levels()[speed]), "sample_rate_hz": int(fs),
             "filter": dict(DEFAULT_FILTER),
             "columns": {c: {"unit": {"time_s": "s", "torque_Nm": "N*m", "preload_N": "N",
                                      "thread_torque_Nm": "N*m"}[c]} for c in cols},

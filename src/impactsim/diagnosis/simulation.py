@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config.presets import speed_levels
 from ..cs_recording import StopAt, extracted, record_cs
 from ..paths import FMUS
 
@@ -20,7 +21,6 @@ from ..paths import FMUS
 # with tighter runs in units of the diagnosis' sigma (README)
 RTOL = 1e-8
 
-SPEED_RPM = {"slow": 10000.0, "medium": 12000.0, "fast": 16000.0}
 RIG_FMU = {"hopkinson_bar": "HammerOnBar.fmu", "bolted_joint": "HammerOnBoltedJoint.fmu"}
 # bundle column -> FMU output. Bolted joint: the spec's torque is "at the socket / bolt head";
 # socket_tau is the torque the socket puts on the bolt head (measured_torque there is the head's
@@ -90,7 +90,8 @@ class FmuSimulator:
         if not path.is_file():
             raise SimulationError(f"{path}: FMU missing (run `make fmus`)")
         unpacked, md, names = _fmu(str(path))
-        start = {"motor.n0_rpm": SPEED_RPM[run.speed], "solver.rtol": self.rtol, **run.fixed, **(extra or {})}
+        start = {"motor.n0_rpm": speed_levels()[run.speed], "solver.rtol": self.rtol, **run.fixed,
+                 **(extra or {})}
         # a parameter the rig's FMU does not have (bolt.* on the bar) cannot act there: drop it
         start.update({k: v for k, v in params.items() if k in names})
         # "rig:name" sets a parameter on that rig's runs only (a base re-fit of the bolted rig's
