@@ -72,7 +72,7 @@ def test_bad_requests_name_the_model_and_variable(bolted) -> None:
                   start_values={"bolt.mu_GG": 0.1})
 
 
-def test_runs_in_threads_overlap(bolted) -> None:
+def test_runs_in_threads_overlap(bolted, monkeypatch: pytest.MonkeyPatch) -> None:
     """One foreign call per run releases the GIL for the whole run (a loop of ctypes calls per
     step serialised two threads on it and ran slower than one): both threads are inside the C
     loop at the same time. Timing-free."""
@@ -94,17 +94,14 @@ def test_runs_in_threads_overlap(bolted) -> None:
 
     import impactsim.cs_recording as cr
 
-    cr._LIB[:] = [traced]
-    try:
-        ts = [threading.Thread(target=record_cs, args=(unpacked, md),
-                               kwargs=dict(stop_time=0.2, output_interval=4e-6, outputs=BOLT))
-              for _ in range(2)]
-        for t in ts:
-            t.start()
-        for t in ts:
-            t.join()
-    finally:
-        cr._LIB[:] = [fn]
+    monkeypatch.setattr(cr, "c_loop", lambda: traced)
+    ts = [threading.Thread(target=record_cs, args=(unpacked, md),
+                           kwargs=dict(stop_time=0.2, output_interval=4e-6, outputs=BOLT))
+          for _ in range(2)]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
     assert peak[0] == 2
 
 

@@ -12,7 +12,7 @@ setupExperiment, start values in the same two passes, communication points start
 interval with math.isclose, the last step clipped to the stop time), so the results are bit for
 bit those of `fmpy.simulate_fmu` (tested) - only faster.
 
-The loop itself runs in C (cs_recording.c, compiled with gcc on first use into a cache folder):
+The loop itself runs in C (cs_recording.c, compiled with gcc on first use, `clib.py`):
 as one foreign call it releases the GIL once per run, so runs in threads overlap; a loop of
 two ctypes calls per step hands the GIL over a million times per simulated second, and two
 threads then ran slower than one. Without gcc the same loop runs in Python (identical results,
@@ -22,17 +22,16 @@ tested).
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import math
 import os
-import subprocess
-import tempfile
 import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from . import clib
 
 
 class RecordingError(RuntimeError):
@@ -118,40 +117,20 @@ _SOURCE = Path(__file__).with_name("cs_recording.c")
 # leave the process in the FMU's temporary binaries folder (a diagnosis then wrote its report
 # there); loads are serialised and the working directory restored
 _LOAD_LOCK = threading.Lock()
-_LIB: list[object] = []
-_LIB_LOCK = threading.Lock()
-
-
-def _cache_dir() -> Path:
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "impactsim"
 
 
 def c_loop() -> object | None:
-    """The compiled cs_record function (built once per source version), None without gcc."""
-    with _LIB_LOCK:
-        if _LIB:
-            return _LIB[0]
-        fn = None
-        try:
-            src = _SOURCE.read_bytes()
-            lib = _cache_dir() / f"cs_recording-{hashlib.sha256(src).hexdigest()[:16]}.so"
-            if not lib.is_file():
-                lib.parent.mkdir(parents=True, exist_ok=True)
-                fd, tmp = tempfile.mkstemp(suffix=".so", dir=lib.parent)
-                os.close(fd)
-                subprocess.run(["gcc", "-O2", "-shared", "-fPIC", "-std=c99", "-o", tmp, str(_SOURCE), "-lm"],
-                               check=True, capture_output=True)
-                os.replace(tmp, lib)  # atomic: parallel first uses never load a half-written file
-            vp = ctypes.c_void_p
-            fn = ctypes.CDLL(str(lib)).cs_record
-            fn.restype = ctypes.c_int
-            fn.argtypes = [vp, vp, vp, vp, ctypes.c_size_t, ctypes.c_double, ctypes.c_double, ctypes.c_int,
-                           ctypes.c_long, ctypes.c_double, ctypes.c_double, vp, ctypes.c_size_t,
-                           ctypes.POINTER(ctypes.c_size_t)]
-        except (OSError, subprocess.CalledProcessError):
-            fn = None
-        _LIB.append(fn)
-        return fn
+    """The compiled cs_record function, None without gcc."""
+    lib = clib.load(_SOURCE)
+    if lib is None:
+        return None
+    vp = ctypes.c_void_p
+    fn = lib.cs_record
+    fn.restype = ctypes.c_int
+    fn.argtypes = [vp, vp, vp, vp, ctypes.c_size_t, ctypes.c_double, ctypes.c_double, ctypes.c_int,
+                   ctypes.c_long, ctypes.c_double, ctypes.c_double, vp, ctypes.c_size_t,
+                   ctypes.POINTER(ctypes.c_size_t)]
+    return fn
 
 
 def _loop(fmu, md, vrs: list[int], names: list[str], stop_time: float, h: float,  # noqa: ANN001

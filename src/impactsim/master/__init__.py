@@ -22,7 +22,7 @@ import time as _time
 from pathlib import Path
 from typing import Any
 
-from . import flat_coupler
+from . import cosim_loop, flat_coupler
 from .adaptive import run_adaptive
 from .certificate import Certificate, certify
 from .connections import build_wiring
@@ -80,7 +80,10 @@ def run(system: SystemSpec, *, progress: bool = False) -> Result:
             if system.algorithm == "adaptive" and flat:
                 fc = flat_coupler.FlatCoupler(coupler, st.base)
                 try:
-                    info = run_adaptive(fc, rec, t1, st, flat_coupler.flat_step, bar)
+                    if cosim_loop.covers(fc, st):
+                        info = cosim_loop.run_adaptive_compiled(fc, rec, t1, st, bar)
+                    else:
+                        info = run_adaptive(fc, rec, t1, st, flat_coupler.flat_step, bar)
                 finally:
                     fc.free_states()
             elif system.algorithm == "adaptive":

@@ -332,6 +332,8 @@ class FlatCoupler:
         """Nothing to free: the state objects are reused by the next save."""
 
     def free_states(self) -> None:
+        if not self._states:  # never saved (a fixed-step run, or the loop in C)
+            return
         for f, st in zip(self.steps, self._states, strict=True):
             f.slave.free_fmu_state(st)
         self._states = []
