@@ -54,8 +54,8 @@ bench-tolerance: fmus
 	$(BIN)/python benchmarks/bench_tolerance.py --explicit 1e-8
 
 # hammer + JOINT at SPEED (bolted: until 25 kN preload; bar: the 1 s Table 1 test) -> results/<run id>/;
-# without them, the speed and joint of configs/system.yaml
-simulate: fmus
+# without them, the speed and joint of configs/system.yaml; it builds the FMUs that are missing or stale
+simulate: $(STAMP)
 	$(BIN)/impactsim simulate $(if $(SPEED),--speed $(SPEED)) $(if $(JOINT),--joint $(JOINT))
 
 # calibrate on medium (Table 1), predict slow and fast, bolted joint -> results/validation/

@@ -16,7 +16,6 @@ from pathlib import Path
 
 import yaml
 
-from .compiler import compile_model_path
 from .paths import FMUS, MODELICA, PACKAGE
 
 DEFAULT_LIBRARY = MODELICA / "ImpactWrench"
@@ -83,6 +82,7 @@ def input_hash(entry: Entry, library: Path) -> str:
 
 def build_one(library: Path, model: str, fmu_name: str, fmi: int, out_dir: Path) -> Path:
     """Compile one model and package it as `out_dir/<fmu_name>.fmu` (written atomically)."""
+    from .compiler import compile_model_path  # casadi and pymoca: only where a build runs
     from .fmu.packaging import build_fmu
 
     cm = compile_model_path(library, model, identifier=fmu_name)

@@ -6,18 +6,33 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import build
-from .compiler.errors import CompilerError
+from .paths import FMUS, MODELICA
 
 
-def _cmd_build(args: argparse.Namespace) -> int:
+def _building(fn):  # noqa: ANN001, ANN202
+    """A build command: the compiler and its errors are imported only here (casadi, pymoca)."""
+    def run(args: argparse.Namespace) -> int:
+        from . import build
+        from .compiler.errors import CompilerError
+
+        try:
+            return fn(args, build)
+        except (CompilerError, build.ManifestError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+    return run
+
+
+@_building
+def _cmd_build(args: argparse.Namespace, build) -> int:  # noqa: ANN001
     name = args.name or args.model.split(".")[-1] + ("" if args.fmi == 2 else f"_fmi{args.fmi}")
     path = build.build_one(Path(args.library), args.model, name, args.fmi, Path(args.out))
     print(f"built {path}")
     return 0
 
 
-def _cmd_fmus(args: argparse.Namespace) -> int:
+@_building
+def _cmd_fmus(args: argparse.Namespace, build) -> int:  # noqa: ANN001
     result = build.build_all(Path(args.manifest), Path(args.out), force=args.force, jobs=args.jobs)
     built = {k: v for k, v in result.items() if v is not None}
     for name, seconds in built.items():
@@ -64,13 +79,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("model", help="full Modelica path, e.g. ImpactWrench.Joints.HopkinsonBar")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2)
     p.add_argument("--name", help="FMU name / model identifier (default: last path element)")
-    p.add_argument("--library", default=str(build.DEFAULT_LIBRARY))
-    p.add_argument("--out", default=str(build.DEFAULT_OUT))
+    p.add_argument("--library", default=str(MODELICA / "ImpactWrench"))
+    p.add_argument("--out", default=str(FMUS))
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("fmus", help="build every FMU of the manifest that changed")
-    p.add_argument("--manifest", default=str(build.DEFAULT_MANIFEST))
-    p.add_argument("--out", default=str(build.DEFAULT_OUT))
+    p.add_argument("--manifest", default=str(MODELICA / "fmus.yaml"))
+    p.add_argument("--out", default=str(FMUS))
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.add_argument("--jobs", type=int, default=2)
     p.set_defaults(func=_cmd_fmus)
@@ -105,11 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     add_diagnosis_parsers(sub)
 
     args = parser.parse_args(argv)
-    try:
-        return int(args.func(args))
-    except (CompilerError, build.ManifestError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    return int(args.func(args))
 
 
 if __name__ == "__main__":
