@@ -164,9 +164,9 @@ def _load(system: Path | None, speed: str | None, joint: str | None, params: dic
 
 def _joint_label(cfg: Any) -> str:
     """The joint as run: its preset name, or the file name of a joint FMU given as a path."""
-    name = cfg.meta["presets"]["joint"]
     from .config.presets import CUSTOM
 
+    name = cfg.meta["presets"]["joint"]
     return Path(cfg.fmu_paths["joint"]).stem if name == CUSTOM else str(name)
 
 

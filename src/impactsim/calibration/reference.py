@@ -17,6 +17,7 @@ from pydantic import BaseModel, Field
 from ..config.errors import ConfigError as SchemaError
 from ..config.schema import load_yaml_model
 from ..measurement import read_bundle
+from ..measurement.peaks import is_peaks_bundle, read_peaks
 from ..paths import CONFIGS
 from ..pulses import detect_pulses
 from .features import main_impacts
@@ -85,9 +86,7 @@ def table1_targets(speed: str, table: Table1 | None = None, *, use_width: bool =
     if speed not in table.speeds:
         raise ReferenceError(f"{TABLE1}: no row for speed '{speed}' (have {sorted(table.speeds)})")
     row = table.speeds[speed]
-    n = row.n_impacts
-    targets = [Target(name="peak_mean", value=row.mean, sigma=row.std / math.sqrt(n)),
-               Target(name="peak_std", value=row.std, sigma=row.std / math.sqrt(2.0 * (n - 1)))]
+    targets = peak_targets(row.mean, row.std, row.n_impacts)
     if use_width:
         targets.append(Target(name="width_mean", value=table.pulse_duration.upper_bound_s,
                               sigma=0.05 * table.pulse_duration.upper_bound_s, kind="upper"))
@@ -108,9 +107,20 @@ def bundle_pulses(bundle: Path, *, t_min: float = 0.0) -> tuple[dict, pd.DataFra
     return meta, detect_pulses(t, data["torque_Nm"].to_numpy(float), t_min=t_min)
 
 
+def peak_targets(mean: float, std: float, n: int) -> list[Target]:
+    """Peak mean and std of n maxima with their sampling uncertainties (std/sqrt(n),
+    std/sqrt(2(n-1))): a Table 1 row, or a peak-statistics bundle."""
+    return [Target(name="peak_mean", value=mean, sigma=std / math.sqrt(n)),
+            Target(name="peak_std", value=std, sigma=std / math.sqrt(2.0 * (n - 1)))]
+
+
 def bundle_targets(bundle: Path, *, t_min: float = 0.0) -> tuple[str, list[Target]]:
     """Targets from the per-impact features of a measured torque: mean/std of peaks, mean
-    width and mean impact interval, each with its sampling uncertainty."""
+    width and mean impact interval, each with its sampling uncertainty; from a peak-statistics
+    bundle, its peak mean and std."""
+    if is_peaks_bundle(Path(bundle)):
+        b = read_peaks(bundle)
+        return b.meta.speed, peak_targets(b.peaks.mean, b.peaks.std, b.peaks.n_impacts)
     meta, p = bundle_pulses(bundle, t_min=t_min)
     p = main_impacts(p)
     if len(p) < 3:

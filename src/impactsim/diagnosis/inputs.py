@@ -14,6 +14,7 @@ from tqdm import tqdm
 from ..errors import InputErrors
 from ..measurement import read_case
 from ..measurement.case import ROLES, Case
+from ..measurement.peaks import PeaksBundle
 from .features import Features
 from .pipeline import bundle_features
 from .segmentation import Segmentation
@@ -36,6 +37,11 @@ def _features(case: Case, progress: bool, desc: str
     bad: dict[str, str] = {}
     notes: list[str] = []
     for name, b in tqdm(case.bundles.items(), desc=desc, disable=not progress):
+        if isinstance(b, PeaksBundle):
+            bad[name] = (f"{b.path / 'meta.yaml'}: a peak-statistics bundle ({b.meta.format}); the "
+                         "diagnosis compares the features of signal bundles and does not read peak "
+                         "statistics yet (impactsim calibrate --bundle does)")
+            continue
         try:
             segs[name], feats[name] = bundle_features(b)
         except ValueError as e:

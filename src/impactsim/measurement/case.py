@@ -15,6 +15,7 @@ from ..config.yamlio import read_yaml
 from ..errors import InputErrors
 from .bundle import Bundle, read_bundle
 from .errors import MeasurementError
+from .peaks import PeaksBundle, is_peaks_bundle, read_peaks
 
 CASE_FORMAT = "impact-diagnosis-case/2"
 ROLES = ("calibrate", "diagnose", "holdout")
@@ -37,7 +38,7 @@ class Case:
     calibrate: list[str]
     diagnose: list[str]
     holdout: list[str]
-    bundles: dict[str, Bundle] = field(default_factory=dict)
+    bundles: dict[str, Bundle | PeaksBundle] = field(default_factory=dict)
     # bundles left out because they could not be read (read with skip_bad_bundles): name -> why
     errors: dict[str, str] = field(default_factory=dict)
 
@@ -90,7 +91,8 @@ def _structure(path: Path, lists: dict[str, list[str]], doc: object) -> list[Mea
 
 
 def read_case(path: Path | str, *, skip_bad_bundles: bool = False) -> Case:
-    """Read `case.yaml` and every bundle it lists, and report every problem at once.
+    """Read `case.yaml` and every bundle it lists (signal bundles, and peak-statistics bundles
+    where their meta.yaml says `impact-peaks/1`), and report every problem at once.
 
     Structural problems of the case (format, lists, bundles in no list or in two lists, listed
     bundles that do not exist) always raise `InputErrors`, all of them together. So does a
@@ -107,7 +109,8 @@ def read_case(path: Path | str, *, skip_bad_bundles: bool = False) -> Case:
     bad: list[MeasurementError] = []
     for name in case.names():
         try:
-            case.bundles[name] = read_bundle(path / name)
+            folder = path / name
+            case.bundles[name] = read_peaks(folder) if is_peaks_bundle(folder) else read_bundle(folder)
         except MeasurementError as e:
             bad.append(e)
             case.errors[name] = str(e)

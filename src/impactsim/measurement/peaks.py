@@ -1,0 +1,78 @@
+"""Peak-statistics bundles (`impact-peaks/1`, ../shared/specs/measurement-bundle.md): where only
+published statistics exist (the paper's Table 1), a bundle is a folder with `meta.yaml` alone,
+holding the mean and standard deviation of the torque maxima and how many impacts they are of.
+The reader checks what the spec requires and names file, line and key of the first problem."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from ..config.errors import ConfigError
+from ..config.schema import load_yaml_model
+from .bundle import FilterSpec
+from .errors import MeasurementError
+
+PEAKS_FORMAT = "impact-peaks/1"
+
+
+class PeakStats(BaseModel):
+    model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
+    mean: float = Field(gt=0, description="mean of the torque maxima [N*m]")
+    std: float = Field(ge=0, description="their standard deviation [N*m]")
+    n_impacts: int = Field(ge=2, description="how many maxima")
+
+
+class PeaksMeta(BaseModel):
+    model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
+    format: Literal["impact-peaks/1"]
+    rig: Literal["hopkinson_bar", "bolted_joint"]
+    speed: Literal["slow", "medium", "fast"]
+    motor_speed_rpm: float | None = Field(None, gt=0)
+    filter: FilterSpec | None = None
+    peak_torque_Nm: PeakStats
+    source: str | None = None
+    notes: str | None = None
+
+
+@dataclass(frozen=True)
+class PeaksBundle:
+    name: str
+    path: Path
+    meta: PeaksMeta
+
+    @property
+    def rig(self) -> str:
+        return self.meta.rig
+
+    @property
+    def peaks(self) -> PeakStats:
+        return self.meta.peak_torque_Nm
+
+
+def is_peaks_bundle(path: Path) -> bool:
+    """A folder whose meta.yaml says `format: impact-peaks/1` (read as text: a broken file is
+    the reader's to report)."""
+    meta = Path(path) / "meta.yaml"
+    try:
+        return any(line.split("#", 1)[0].strip().replace(" ", "") == f"format:{PEAKS_FORMAT}"
+                   for line in meta.read_text(encoding="utf-8", errors="replace").splitlines())
+    except OSError:
+        return False
+
+
+def read_peaks(path: Path | str) -> PeaksBundle:
+    """Read and check one peak-statistics bundle; MeasurementError names file, line and key."""
+    path = Path(path)
+    if not path.is_dir():
+        raise MeasurementError(path, "bundle folder does not exist")
+    meta = path / "meta.yaml"
+    if not meta.is_file():
+        raise MeasurementError(meta, "file missing (a peak-statistics bundle is a folder with meta.yaml)")
+    try:
+        return PeaksBundle(path.name, path, load_yaml_model(meta, PeaksMeta))
+    except ConfigError as e:
+        raise MeasurementError.from_config(e) from None
