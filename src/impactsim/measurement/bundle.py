@@ -54,31 +54,42 @@ class JointSpec(BaseModel):
     viscous_thread_Nm_per_rad_s: float | None = None
 
 
-class BundleMeta(BaseModel):
+class BundleHeader(BaseModel):
+    """What every bundle's meta.yaml says, signals or peak statistics: the rig, the power level
+    and the anti-noise filter the data went through."""
     model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
-    format: Literal["impact-measurement/1"]
     rig: Literal["hopkinson_bar", "bolted_joint"]
     speed: Literal["slow", "medium", "fast"]
-    sample_rate_hz: float = Field(gt=0)
-    motor_speed_rpm: float | None = None
+    motor_speed_rpm: float | None = Field(None, gt=0)
     filter: FilterSpec | None = None
+    notes: str | None = None
+
+
+class BundleMeta(BundleHeader):
+    format: Literal["impact-measurement/1"]
+    sample_rate_hz: float = Field(gt=0)
     columns: dict[str, ColumnSpec | None] = Field(default_factory=dict)
     joint: JointSpec | None = None
     duration_s: float | None = None
     n_impacts: int | None = None
-    notes: str | None = None
 
 
 @dataclass(frozen=True)
-class Bundle:
+class BundleBase:
+    """A bundle as read: its folder name and path, and its meta.yaml."""
     name: str
     path: Path
-    meta: BundleMeta
-    data: pd.DataFrame  # known columns only, float64, time_s first
+    meta: BundleHeader
 
     @property
     def rig(self) -> str:
         return self.meta.rig
+
+
+@dataclass(frozen=True)
+class Bundle(BundleBase):
+    meta: BundleMeta
+    data: pd.DataFrame  # known columns only, float64, time_s first
 
     def has(self, column: str) -> bool:
         return column in self.data.columns

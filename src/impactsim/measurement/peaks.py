@@ -13,7 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..config.errors import ConfigError
 from ..config.schema import load_yaml_model
-from .bundle import FilterSpec
+from .bundle import BundleBase, BundleHeader
 from .errors import MeasurementError
 
 PEAKS_FORMAT = "impact-peaks/1"
@@ -26,27 +26,15 @@ class PeakStats(BaseModel):
     n_impacts: int = Field(ge=2, description="how many maxima")
 
 
-class PeaksMeta(BaseModel):
-    model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
+class PeaksMeta(BundleHeader):
     format: Literal["impact-peaks/1"]
-    rig: Literal["hopkinson_bar", "bolted_joint"]
-    speed: Literal["slow", "medium", "fast"]
-    motor_speed_rpm: float | None = Field(None, gt=0)
-    filter: FilterSpec | None = None
     peak_torque_Nm: PeakStats
     source: str | None = None
-    notes: str | None = None
 
 
 @dataclass(frozen=True)
-class PeaksBundle:
-    name: str
-    path: Path
+class PeaksBundle(BundleBase):
     meta: PeaksMeta
-
-    @property
-    def rig(self) -> str:
-        return self.meta.rig
 
     @property
     def peaks(self) -> PeakStats:
