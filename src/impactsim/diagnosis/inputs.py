@@ -66,15 +66,13 @@ def read_inputs(case_dir: Path, *, reference: Path | None = None, skip_bad_bundl
     case = read_case(case_dir, skip_bad_bundles=True)
     segs, measured, bad_feats, notes = _features(case, progress, "measured features")
     bad = {**case.errors, **bad_feats}
-    problems = list(bad.values())
+    problems = _emptied(case, set(measured)) if skip_bad_bundles else list(bad.values())
     ref = None
     if reference is not None:
         try:
             ref = read_case(reference)
         except InputErrors as e:
             problems += [f"reference case: {p}" for p in e.problems]
-    if skip_bad_bundles:
-        problems = [p for p in problems if p not in bad.values()] + _emptied(case, set(measured))
     if problems:
         raise InputErrors(f"diagnosis case {case_dir}", problems)
     for name in bad:
