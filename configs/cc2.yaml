@@ -12,12 +12,16 @@ key_elements:
     name: motor / battery
     component: Sources.BrushlessMotor
     states: all
-    description: brushless motor on the battery, linear torque-speed line; load peaks in 4 and 5
+    description: >-
+      brushless motor on a PWM inverter fed by the battery; the power level (presets.speed) is the
+      duty (open loop, the default) or a speed set point (hammer.motor.speed_control); load peaks in 4 and 5
     params:
       battery_voltage: {var: hammer.motor.U_bat, value: 21.6, unit: V, source: E}
       nominal_voltage: {var: hammer.motor.U_nom, value: 21.6, unit: V, source: E}
       torque_speed_slope: {var: hammer.motor.d_m, value: 1.2e-3, unit: N.m.s/rad, source: E}
       torque_limit: {var: hammer.motor.tau_max, value: 100, unit: N.m, source: E}
+      full_duty_speed: {var: hammer.motor.n_full_rpm, value: 18000, unit: rev/min, source: E}
+      speed_gain: {var: hammer.motor.k_speed, value: 0.01, unit: s/rad, source: E}
   - kind: CSS
     name: motor rotor
     component: Components.Inertia

@@ -177,17 +177,3 @@ def test_skipping_cannot_leave_a_list_empty(good_case: Path, tmp_path: Path) -> 
     with pytest.raises(InputErrors, match="no bundle of the 'calibrate' list"):
         diagnose(case, tmp_path / "out", simulator_factory=None, progress=False, skip_bad_bundles=True)
     assert not (tmp_path / "out").exists()
-
-
-def test_the_papers_table1_case_is_read_and_refused_by_name(tmp_path: Path, no_simulation: None,
-                                                             capsys: pytest.CaptureFixture) -> None:
-    """data/paper/table1 holds peak statistics only: the case is read (its bundles are valid),
-    and the diagnosis says it cannot use them yet instead of guessing from nothing."""
-    from impactsim.paths import REPO
-
-    results = tmp_path / "results"
-    code = main(["diagnose", str(REPO / "data" / "paper" / "table1"), "--out", str(results / "table1"),
-                 "--no-progress"])
-    err = capsys.readouterr().err
-    assert code == 2 and err.count("a peak-statistics bundle (impact-peaks/1)") == 3, err
-    assert [p.name for p in results.rglob("*") if p.is_file()] == ["table1.json"]

@@ -35,6 +35,7 @@ SCATTER = ("ripple", "scatter_k", "scatter_c", "scatter_mu")
 TEST_MODELS = {
     "EnergyHammerOnBar": ("lib", "ImpactWrenchTests.EnergyHammerOnBar"),
     "EnergyJoints": ("lib", "ImpactWrenchTests.EnergyJoints"),
+    "MotorLine": ("lib", "ImpactWrenchTests.MotorLine"),
     "HammerOnBar_base": ("base", "ImpactWrench.Examples.HammerOnBar"),
     "HammerOnBoltedJoint_base": ("base", "ImpactWrench.Examples.HammerOnBoltedJoint"),
 }

@@ -8,9 +8,10 @@ on the impact interval), each preceded by the identifiability check that keeps (
 parameters the targets do not determine. The engine sees the bundle's own measurement chain
 (sample rate, Bessel filter), so simulated and measured pulses are detected alike.
 
-Scope: the engine is the bar FMU, so only `hopkinson_bar` bundles are used; a calibration at
-several speeds is not one least-squares problem of `steps.calibrate` (one speed per problem),
-so the bundle at the medium speed (else the first) is used and the others are named as unused.
+Scope: the engine is the bar FMU, so only `hopkinson_bar` bundles are used (signal or
+peak-statistics bundles); one bundle is fitted, the one at the medium speed (else the first), and
+the others are named as unused, which keeps a diagnosis' base calibration to a few simulations
+(`steps.calibrate_levels` would fit several levels at once).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..measurement.peaks import is_peaks_bundle, read_peaks
 from .config import CalibrationConfig, load_config
 from .execution import Runner
 from .features import MeasurementChain
@@ -102,12 +104,19 @@ def diagnosis_config(parameters: Sequence[str] = DEFAULT_PARAMETERS, *, base: Ca
     return CalibrationConfig.model_validate(raw)
 
 
+def _meta(bundle: Path) -> dict[str, Any]:
+    """meta.yaml of a signal or peak-statistics bundle, as a dict."""
+    if is_peaks_bundle(Path(bundle)):
+        return read_peaks(bundle).meta.model_dump()
+    return read_signals(bundle)[0]
+
+
 def choose_bundle(bundles: Mapping[str, Path]) -> tuple[str | None, list[str]]:
     """The bar bundle to calibrate on and notes about the others (read: meta only)."""
     bar: dict[str, str] = {}
     notes: list[str] = []
     for name, path in bundles.items():
-        meta, _ = read_signals(path)
+        meta = _meta(path)
         if meta.get("rig") == "hopkinson_bar":
             bar[name] = str(meta["speed"])
         else:
@@ -129,7 +138,7 @@ def calibrate_bundles(bundles: Mapping[str, Path], *, parameters: Sequence[str] 
     if name is None:
         raise ReferenceError(f"no Hopkinson-bar bundle among {list(bundles)}: nothing to calibrate on")
     cfg = diagnosis_config(parameters, base=config, max_nfev=max_nfev, duration=duration)
-    meta, _ = read_signals(bundles[name])
+    meta = _meta(bundles[name])
     speed, targets = bundle_targets(bundles[name], t_min=cfg.engine.t_settle)
     filt = meta.get("filter") or {}
     chain = MeasurementChain(sample_rate_hz=float(meta["sample_rate_hz"]),

@@ -13,7 +13,7 @@ from ..paths import RESULTS
 from .config import ConfigError, load_config
 from .engine import EngineError
 from .execution import CheckpointError, Runner, _json_safe
-from .reference import ReferenceError, bundle_targets, table1_targets
+from .reference import PROTOCOLS, ReferenceError, bundle_targets, table1_targets
 from .steps import calibrate, signature
 
 ERRORS = (ConfigError, ReferenceError, CheckpointError, EngineError, KeyError, MeasurementError)
@@ -39,11 +39,15 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=RESULTS / "calibration")
     p.set_defaults(func=cmd_calibrate)
 
-    p = sub.add_parser("validate", help="calibrate on medium, predict slow and fast, compare with Table 1")
+    p = sub.add_parser("validate", help="Table 1 by two protocols: calibrated on medium only, and each "
+                       "level predicted from the other two; plus the bolted joint")
     _common(p)
     p.add_argument("--out", type=Path, default=RESULTS / "validation")
     p.add_argument("--prediction-runs", type=int, default=30, help="Monte-Carlo runs per speed")
     p.add_argument("--no-bolted", action="store_true", help="skip the bolted-joint run")
+    p.add_argument("--protocol", choices=["both", *PROTOCOLS], default="both",
+                   help="medium: calibrated on medium only (the paper's); leave-one-out: each level "
+                   "from a calibration on the other two")
     p.set_defaults(func=cmd_validate)
 
 
@@ -91,7 +95,8 @@ def _validate(args: argparse.Namespace) -> int:
         (args.out / "checkpoint.json").unlink(missing_ok=True)
     summary = validate(cfg, out=args.out, scheduler=args.scheduler, workers=args.workers,
                        resume=args.resume, prediction_runs=args.prediction_runs,
-                       progress=not args.no_progress, bolted=not args.no_bolted)
+                       progress=not args.no_progress, bolted=not args.no_bolted,
+                       protocols=PROTOCOLS if args.protocol == "both" else (args.protocol,))
     print(table_text(summary))
     print(f"wrote {args.out}")
     return 0

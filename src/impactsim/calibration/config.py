@@ -26,7 +26,7 @@ class EngineConfig(BaseModel):
     output_interval: float = Field(2e-5, gt=0)
     rtol: float | None = 1e-8
     seed_parameter: str | None = None
-    fixed: dict[str, float] = Field(default_factory=dict)
+    fixed: dict[str, bool | float] = Field(default_factory=dict)  # e.g. a level-law switch
 
 
 class RunsConfig(BaseModel):
@@ -42,6 +42,12 @@ class StepConfig(BaseModel):
     parameters: list[str] | Literal["all", "fitted"]  # fitted: those an earlier step determined
     targets: list[str] | Literal["all"]
     monte_carlo: bool = False
+    # "global": a differential-evolution search over the step's parameters within their bounds
+    # before the local least squares (for a response with several regimes, such as the peaks over
+    # the power levels); its budget is population (popsize x parameters) x (generations + 1)
+    search: Literal["local", "global"] = "local"
+    generations: int = Field(3, ge=1)
+    popsize: int = Field(3, ge=1)
 
 
 class UniformDraw(BaseModel):

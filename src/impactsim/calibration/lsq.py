@@ -69,9 +69,12 @@ class Identifiability:
 
 
 def identifiability(problem: Problem, sens: Sensitivity, rel_tol: float = 1e-2,
-                    max_std: float = 1.0) -> Identifiability:
+                    max_std: float = 1.0, inflate: bool = True) -> Identifiability:
     """Which parameters the targets determine at sens.x (see module docstring). A parameter
-    whose standard error in x exceeds `max_std` (log: a factor e) is also reported undetermined."""
+    whose standard error in x exceeds `max_std` (log: a factor e) is also reported undetermined.
+    `inflate=False`: standard errors from the targets' uncertainties alone (s² = 1), the question
+    before a fit, where the misfit of the start point says nothing about what the targets
+    can determine."""
     J, r, names = sens.J, sens.r, problem.names
     m, n = J.shape
     notes: list[str] = []
@@ -94,7 +97,7 @@ def identifiability(problem: Problem, sens: Sensitivity, rel_tol: float = 1e-2,
         notes.append(f"{m} targets for {n} parameters: at most {m} combinations can be determined")
     chi2 = float(r @ r)
     dof = m - n
-    s2 = max(1.0, chi2 / dof) if dof > 0 else 1.0
+    s2 = max(1.0, chi2 / dof) if dof > 0 and inflate else 1.0
     # covariance of the determined subset with the others held fixed (as they are in the fit)
     det_idx = [j for j in range(n) if names[j] not in undetermined]
     cov = np.zeros((n, n))
@@ -165,3 +168,34 @@ def fit(problem: Problem, runner: Runner, x0: np.ndarray, *, max_nfev: int = 12,
     f = Fit(x=res.x, values=problem.values(res.x), residuals=s.r, cost=float(0.5 * s.r @ s.r),
             nfev=int(res.nfev), status=str(res.message))
     return f, s
+
+
+def global_search(problem: Problem, runner: Runner, x0: np.ndarray, *, generations: int, popsize: int,
+                  seed: int = 1, desc: str = "global search") -> tuple[np.ndarray, dict[str, Any]]:
+    """Differential evolution (scipy) on the sum of squared residuals within the parameters'
+    bounds, each generation one runner batch (parallel, cached, checkpointed); `x0` is one member
+    of the first population. Returns the best point seen and what the search did."""
+    lo, hi = (np.array(b) for b in zip(*(problem.specs[n].x_bounds() for n in problem.names)))
+    ns = len(problem.seeds)
+    seen: list[tuple[float, np.ndarray]] = []
+
+    def costs(xs: np.ndarray) -> np.ndarray:  # one column per member
+        members = [np.asarray(x, float) for x in xs.T]
+        evals = runner.run([t for x in members for t in problem.tasks(x)], desc=desc)
+        out = []
+        for k, x in enumerate(members):
+            r = problem.residuals(evals[k * ns:(k + 1) * ns])
+            out.append(float(r @ r))
+            seen.append((out[-1], x))
+        return np.array(out)
+
+    rng = np.random.default_rng(seed)
+    n = len(problem.names)
+    init = lo + (hi - lo) * rng.random((max(5, popsize * n), n))
+    init[0] = np.clip(x0, lo, hi)
+    res = optimize.differential_evolution(costs, list(zip(lo, hi)), maxiter=generations, init=init,
+                                          seed=seed, vectorized=True, polish=False, tol=0,
+                                          updating="deferred")
+    cost, best = min(seen, key=lambda c: c[0])
+    return best, {"cost": cost, "evaluations": len(seen), "generations": generations,
+                  "population": len(init), "message": str(res.message)}

@@ -5,7 +5,7 @@ features against the targets."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -92,6 +92,66 @@ class Problem:
                       for t in self.targets])
         # a failed or impact-free run: a large, finite residual keeps the optimiser away from it
         return np.where(np.isfinite(r), r, 1e3)
+
+    def measure_sim_sigma(self, evals: list[Evaluation]) -> None:
+        self.sim_sigma = simulated_sigma(evals)
+
+    def restricted(self, names: list[str]) -> Problem:
+        """The same runs and targets with only `names` free (the others held at `base`)."""
+        return replace(self, names=list(names), sim_sigma=dict(self.sim_sigma))
+
+
+@dataclass
+class Levels:
+    """One problem over several power levels: the same free parameters, each level with its own
+    runs and targets (a `Problem` per level); runs and residuals are the levels' in order. A
+    parameter that acts differently at different levels is determined only here."""
+    parts: list[Problem]
+
+    @property
+    def names(self) -> list[str]:
+        return self.parts[0].names
+
+    @property
+    def specs(self) -> dict[str, ParamSpec]:
+        return self.parts[0].specs
+
+    @property
+    def seeds(self) -> list[int | None]:
+        return [s for p in self.parts for s in p.seeds]
+
+    @property
+    def targets(self) -> list[Target]:
+        return [t for p in self.parts for t in p.targets]
+
+    def values(self, x: np.ndarray) -> dict[str, float]:
+        return self.parts[0].values(x)
+
+    def x_of(self, values: dict[str, float]) -> np.ndarray:
+        return self.parts[0].x_of(values)
+
+    def tasks(self, x: np.ndarray) -> list[Task]:
+        return [t for p in self.parts for t in p.tasks(x)]
+
+    def _split(self, evals: list[Evaluation]) -> list[list[Evaluation]]:
+        out, i = [], 0
+        for p in self.parts:
+            out.append(evals[i:i + len(p.seeds)])
+            i += len(p.seeds)
+        return out
+
+    def residuals(self, evals: list[Evaluation]) -> np.ndarray:
+        return np.concatenate([p.residuals(e) for p, e in zip(self.parts, self._split(evals))])
+
+    def features(self, evals: list[Evaluation]) -> dict[str, dict[str, float]]:
+        return {p.speed: p.features(e) for p, e in zip(self.parts, self._split(evals))}
+
+    def measure_sim_sigma(self, evals: list[Evaluation]) -> None:
+        for p, e in zip(self.parts, self._split(evals)):
+            p.measure_sim_sigma(e)
+
+    def restricted(self, names: list[str]) -> Levels:
+        return Levels([p.restricted(names) for p in self.parts])
 
 
 def simulated_sigma(evals: list[Evaluation]) -> dict[str, float]:

@@ -16,11 +16,11 @@ from typing import Any
 import numpy as np
 
 from ..paths import REPO
-from .config import CalibrationConfig
+from .config import CalibrationConfig, StepConfig
 from .execution import Runner
 from .features import FEATURE_STATES
-from .lsq import fit, identifiability, jacobian
-from .problem import Problem, simulated_sigma
+from .lsq import fit, global_search, identifiability, jacobian
+from .problem import Levels, Problem
 from .reference import Target
 from .scatter import DRAW, seeds
 
@@ -82,58 +82,95 @@ def base_values(cfg: CalibrationConfig, fmu_defaults: dict[str, float | bool]) -
 
 def calibrate(cfg: CalibrationConfig, targets: list[Target], speed: str, runner: Runner,
               *, values: dict[str, float] | None = None) -> CalibrationResult:
-    engine = runner.engine
-    fmu_defaults = engine.parameters() if hasattr(engine, "parameters") else {}
+    """The state-focused sequence on one power level's targets."""
+    return calibrate_levels(cfg, {speed: targets}, runner, values=values)
+
+
+def _problem(names: list[str], cfg: CalibrationConfig, targets: dict[str, list[Target]],
+             tnames: list[str], run_seeds: list[int | None], current: dict[str, float]
+             ) -> Problem | Levels:
+    parts = []
+    for speed, ts in targets.items():
+        by_name = {t.name: t for t in ts}
+        chosen = [by_name[n] for n in tnames if n in by_name]  # in the step's order
+        if chosen:
+            parts.append(Problem(names, cfg.parameters, chosen, speed, cfg.runs.duration, run_seeds,
+                                 base=current, uniform=cfg.uniform()))
+    return parts[0] if len(targets) == 1 else Levels(parts)
+
+
+def _check(cfg: CalibrationConfig, engine: object) -> None:
     fmu_names = [n for n in cfg.parameters if not n.startswith(DRAW)]
     if hasattr(engine, "check"):
         engine.check(fmu_names + [n[len(DRAW):] for n in cfg.parameters if n.startswith(DRAW)]
                      + list(cfg.scatter_draws))
+
+
+def _step(cfg: CalibrationConfig, step: StepConfig, targets: dict[str, list[Target]], runner: Runner,
+          current: dict[str, float], done: list[StepResult], mc_seeds: list[int]) -> StepResult:
+    """One step of the sequence: the identifiable subset of its parameters fitted on its targets
+    (at every level that has them); `current` is updated in place."""
+    names = cfg.step_parameters(step)
+    if step.parameters == "fitted":
+        fitted = {n for r in done for n in r.fitted}
+        names = [n for n in names if n in fitted]
+    have = list(dict.fromkeys(t.name for ts in targets.values() for t in ts))
+    tnames = have if step.targets == "all" else [t for t in step.targets if t in have]
+    run_seeds: list[int | None] = list(mc_seeds) if step.monte_carlo else [None]
+    if not step.monte_carlo:
+        # scatter magnitudes are fitted on Monte-Carlo statistics only
+        names = [n for n in names if not (n.startswith(DRAW) or cfg.parameters[n].scatter)]
+    states = step.states or sorted({s for t in tnames for s in FEATURE_STATES.get(t, ())})
+    sr = StepResult(step.name, states, names, [], [], tnames, {n: current[n] for n in names}, {})
+    if not tnames or not names:
+        sr.kept = names
+        sr.after = dict(sr.before)
+        sr.note = ("no target of this step is available from the reference data "
+                   f"(step wants {step.targets}, have {have}): parameters kept")
+        return sr
+    prob = _problem(names, cfg, targets, tnames, run_seeds, current)
+    x0 = prob.x_of(current)
+    if step.search == "global":
+        # a response with several regimes: every parameter searched within its bounds first; the
+        # ones the targets determine there are then refined locally
+        x0, sr.fit["global"] = global_search(prob, runner, x0, generations=step.generations,
+                                             popsize=step.popsize, desc=f"{step.name}: global search")
+        current.update(prob.values(x0))
+        sr.note = ("all parameters searched globally; those not determined at the point found keep "
+                   "its value")
+    prob.measure_sim_sigma(runner.run(prob.tasks(x0), desc=f"{step.name}: start"))
+    pre = identifiability(prob, jacobian(prob, runner, x0, desc=f"{step.name}: sensitivities"),
+                          inflate=False)
+    sr.pre_identifiability = pre.as_dict()
+    sr.kept = pre.undetermined
+    sr.fitted = pre.determined
+    if sr.fitted:
+        sub = prob.restricted(sr.fitted)
+        f, sens = fit(sub, runner, sub.x_of(current), max_nfev=cfg.max_nfev, desc=step.name)
+        current.update(f.values)
+        sr.fit.update({"values": f.values, "residuals": f.residuals.tolist(), "cost": f.cost,
+                       "nfev": f.nfev, "status": f.status,
+                       "features": sub.features(runner.run(sub.tasks(f.x), desc=step.name))})
+        sr.identifiability = identifiability(sub, sens).as_dict()
+    sr.after = {n: current[n] for n in names}
+    return sr
+
+
+def calibrate_levels(cfg: CalibrationConfig, targets: dict[str, list[Target]], runner: Runner,
+                     *, values: dict[str, float] | None = None) -> CalibrationResult:
+    """The state-focused sequence on the targets of one or several power levels at once (one
+    parameter set for all of them); with several, the result's features are per level."""
+    engine = runner.engine
+    fmu_defaults = engine.parameters() if hasattr(engine, "parameters") else {}
+    _check(cfg, engine)
     current = base_values(cfg, fmu_defaults) if values is None else dict(values)
-    by_name = {t.name: t for t in targets}
-    results: list[StepResult] = []
     mc_seeds = seeds(cfg.runs.monte_carlo_runs, cfg.runs.seed0)
+    results: list[StepResult] = []
     for step in cfg.steps:
-        names = cfg.step_parameters(step)
-        if step.parameters == "fitted":
-            done = {n for r in results for n in r.fitted}
-            names = [n for n in names if n in done]
-        tnames = list(by_name) if step.targets == "all" else [t for t in step.targets if t in by_name]
-        run_seeds: list[int | None] = list(mc_seeds) if step.monte_carlo else [None] * 1
-        if not step.monte_carlo:
-            # scatter magnitudes are fitted on Monte-Carlo statistics only
-            names = [n for n in names if not (n.startswith(DRAW) or cfg.parameters[n].scatter)]
-        states = step.states or sorted({s for t in tnames for s in FEATURE_STATES.get(t, ())})
-        sr = StepResult(step.name, states,
-                        names, [], [], tnames, {n: current[n] for n in names}, {})
-        if not tnames or not names:
-            sr.kept = names
-            sr.after = dict(sr.before)
-            sr.note = ("no target of this step is available from the reference data "
-                       f"(step wants {step.targets}, have {list(by_name)}): parameters kept")
-            results.append(sr)
-            continue
-        prob = Problem(names, cfg.parameters, [by_name[t] for t in tnames], speed, cfg.runs.duration,
-                       run_seeds, base=current, uniform=cfg.uniform())
-        x0 = prob.x_of(current)
-        prob.sim_sigma = simulated_sigma(runner.run(prob.tasks(x0), desc=f"{step.name}: start"))
-        pre = identifiability(prob, jacobian(prob, runner, x0, desc=f"{step.name}: sensitivities"))
-        sr.pre_identifiability = pre.as_dict()
-        sr.kept = pre.undetermined
-        sr.fitted = pre.determined
-        if sr.fitted:
-            sub = Problem(sr.fitted, cfg.parameters, prob.targets, speed, cfg.runs.duration, run_seeds,
-                          base=current, sim_sigma=prob.sim_sigma, uniform=cfg.uniform())
-            f, sens = fit(sub, runner, sub.x_of(current), max_nfev=cfg.max_nfev, desc=step.name)
-            current.update(f.values)
-            ident = identifiability(sub, sens)
-            sr.fit = {"values": f.values, "residuals": f.residuals.tolist(), "cost": f.cost,
-                      "nfev": f.nfev, "status": f.status,
-                      "features": sub.features(runner.run(sub.tasks(f.x), desc=step.name))}
-            sr.identifiability = ident.as_dict()
-        sr.after = {n: current[n] for n in names}
-        results.append(sr)
-    final = Problem([], cfg.parameters, list(by_name.values()), speed, cfg.runs.duration,
-                    list(mc_seeds), base=current, uniform=cfg.uniform())
+        results.append(_step(cfg, step, targets, runner, current, results, mc_seeds))
+    names = list(dict.fromkeys(t.name for ts in targets.values() for t in ts))
+    final = _problem([], cfg, targets, names, list(mc_seeds), current)
     feats = final.features(runner.run(final.tasks(np.zeros(0)), desc="final point"))
-    return CalibrationResult(speed, current, results, [t.model_dump() for t in targets], feats,
-                             runner.failures(), runner.simulated)
+    return CalibrationResult("+".join(targets), current, results,
+                             [t.model_dump() | {"speed": sp} for sp, ts in targets.items() for t in ts],
+                             feats, runner.failures(), runner.simulated)

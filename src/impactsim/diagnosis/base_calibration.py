@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 from ..calibration.bundles import DEFAULT_PARAMETERS, BundleCalibration, calibrate_bundles
 from ..measurement.case import Case
+from .simulation import record_length
 
 
 @dataclass
@@ -29,7 +30,7 @@ class BaseCalibrator:
         usable = [n for n in names if n in case.bundles]
         if not usable:
             raise ValueError(f"none of the calibrate bundles {names} could be read: {dict(case.errors)}")
-        duration = min([self.duration] + [float(case.bundles[n].data.time_s.iloc[-1]) for n in usable])
+        duration = min([self.duration] + [record_length(case.bundles[n]) for n in usable])
         return calibrate_bundles({n: case.path / n for n in usable}, parameters=self.parameters,
                                  max_nfev=self.max_nfev, duration=duration, workers=self.workers,
                                  progress=self.progress)

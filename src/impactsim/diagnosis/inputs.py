@@ -16,6 +16,7 @@ from ..measurement import read_case
 from ..measurement.case import ROLES, Case
 from ..measurement.peaks import PeaksBundle
 from .features import Features
+from .peaks import peak_features
 from .pipeline import bundle_features
 from .segmentation import Segmentation
 
@@ -38,9 +39,7 @@ def _features(case: Case, progress: bool, desc: str
     notes: list[str] = []
     for name, b in tqdm(case.bundles.items(), desc=desc, disable=not progress):
         if isinstance(b, PeaksBundle):
-            bad[name] = (f"{b.path / 'meta.yaml'}: a peak-statistics bundle ({b.meta.format}); the "
-                         "diagnosis compares the features of signal bundles and does not read peak "
-                         "statistics yet (impactsim calibrate --bundle does)")
+            feats[name] = peak_features(b)  # compared on peak mean and coefficient of variation
             continue
         try:
             segs[name], feats[name] = bundle_features(b)

@@ -9,7 +9,9 @@ import numpy as np
 
 from ..measurement import Bundle, measurement_chain
 from ..measurement.bundle import BundleMeta
+from ..measurement.peaks import PeaksMeta
 from .features import Features, compute_features
+from .peaks import as_peaks
 from .replicates import pooled
 from .segmentation import Segmentation, segment
 
@@ -23,7 +25,7 @@ def bundle_features(bundle: Bundle, *, seed: int = 0) -> tuple[Segmentation, Fea
     return seg, compute_features(seg, bundle.meta.sample_rate_hz, seed=seed)
 
 
-def simulated_features(t: np.ndarray, signals: Mapping[str, np.ndarray], meta: BundleMeta, *,
+def simulated_features(t: np.ndarray, signals: Mapping[str, np.ndarray], meta: BundleMeta | PeaksMeta, *,
                        noise: float | Mapping[str, float] = 0.0, seed: int = 0,
                        noise_abs: Mapping[str, float] | None = None) -> tuple[Segmentation, Features]:
     """Simulated signals named like the bundle columns (torque_Nm, preload_N, thread_torque_Nm),
@@ -38,11 +40,13 @@ def simulated_features(t: np.ndarray, signals: Mapping[str, np.ndarray], meta: B
     return seg, compute_features(seg, meta.sample_rate_hz, seed=seed, n_boot=0)
 
 
-def simulated_bundle(result: tuple | list, meta: BundleMeta, *, seed: int = 0,
+def simulated_bundle(result: tuple | list, meta: BundleMeta | PeaksMeta, *, seed: int = 0,
                      noise_abs: Mapping[str, float] | None = None) -> tuple[Segmentation, Features]:
     """simulated_features of one bundle's simulation result: a (time, signals) pair, or the list
     of them of its replicate runs (replicates.py), whose features are pooled; the segmentation
-    is then the first run's."""
+    is then the first run's. For a peak-statistics bundle, the statistics of all the main peaks
+    (peaks.as_peaks)."""
     runs = result if isinstance(result, list) else [result]
     done = [simulated_features(t, sig, meta, seed=seed, noise_abs=noise_abs) for t, sig in runs]
-    return done[0][0], pooled([f for _, f in done])
+    feats = pooled([f for _, f in done])
+    return done[0][0], as_peaks(feats) if isinstance(meta, PeaksMeta) else feats

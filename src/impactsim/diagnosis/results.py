@@ -13,6 +13,7 @@ import pandas as pd
 
 from ..atomic import write_text
 from ..measurement.case import Case
+from ..measurement.peaks import PeaksBundle
 from . import figures, report
 from .effects import CONTROL, EFFECTS, SIGNATURE_ROWS, SIGNATURES, signature_mask
 from .features import DESCRIPTIONS, Features
@@ -66,6 +67,9 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
     figs: list[tuple[str, Path, str]] = []
     if case is not None:
         sections.append(("The case", _case_html(case, msegs)))
+        peaks = _peaks_html(case, loc)
+        if peaks:
+            sections.append(("Peak statistics", peaks))
     if calibration:
         sections.append(("Base calibration", _calibration_html(doc["baseline"]["calibrated_on"],
                                                                base_params or {}, calibration)))
@@ -107,12 +111,36 @@ def _how_far(case: Case | None, loc: pd.DataFrame, best: str | None,
 
 def _case_html(case: Case, msegs: Mapping[str, Segmentation]) -> str:
     rows = [(n, case.role(n), b.meta.rig, b.meta.speed, f"{b.meta.sample_rate_hz:g}",
-             len(msegs[n].main) if n in msegs else "–") for n, b in case.bundles.items()]
+             b.peaks.n_impacts if isinstance(b, PeaksBundle) else len(msegs[n].main) if n in msegs else "–")
+            for n, b in case.bundles.items()]
     return (report._table(pd.DataFrame(
         rows, columns=["bundle", "role", "rig", "speed", "sample rate [Hz]", "main impacts"]))
         + "<p>calibrate: base parameters may be fitted here; diagnose: where the gap is located and "
           "candidate parameters are fitted; holdout: never fitted, the gap reduction is judged "
           "here.</p>")
+
+
+def _peaks_html(case: Case, loc: pd.DataFrame) -> str:
+    """The peak-statistics bundles as the paper gives them: measured and base-simulated peak mean
+    and standard deviation, and how far off (empty if the case has none)."""
+    rows = []
+    for n, b in case.bundles.items():
+        if not isinstance(b, PeaksBundle):
+            continue
+        at = {f: r for f, r in zip(loc[loc.bundle == n].feature, loc[loc.bundle == n].itertuples())}
+        if "peak_torque" not in at or "peak_cv" not in at:
+            continue
+        m, s = at["peak_torque"].simulated, at["peak_torque"].simulated * at["peak_cv"].simulated
+        st = b.peaks
+        rows.append((n, case.role(n), b.meta.speed, f"{st.mean:.1f} ± {st.std:.1f} ({st.n_impacts})",
+                     f"{m:.1f} ± {s:.1f}", f"{100 * (m / st.mean - 1):+.1f} %",
+                     f"{100 * (s / st.std - 1):+.1f} %"))
+    if not rows:
+        return ""
+    return (report._table(pd.DataFrame(rows, columns=["bundle", "role", "speed", "measured mean ± std (n)",
+                                                      "base model mean ± std", "Δ mean", "Δ std"]))
+            + "<p>Peak-statistics bundles hold only the mean and standard deviation of the torque maxima "
+              "(the paper's Table 1); the base model is compared on those two.</p>")
 
 
 def _where_html(loc: pd.DataFrame) -> str:

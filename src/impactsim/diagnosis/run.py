@@ -16,6 +16,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from ..measurement.case import Case
+from ..measurement.peaks import PeaksBundle
 from . import report
 from .candidates import CandidateFits
 from .checkpoint import Checkpoint, signature
@@ -23,13 +24,14 @@ from .effects import CONTROL, EFFECTS, refit_space
 from .features import Features
 from .inputs import read_inputs
 from .localisation import gap, localise
+from .peaks import peak_features
 from .pipeline import SIGNALS, bundle_features, simulated_bundle
 from .progress import FitProgress
 from .ranking import rank_candidates
 from .replicates import replicated
 from .results import Outcome, finish
 from .segmentation import Segmentation
-from .simulation import RIG_FMU, RTOL, BundleRun, FmuSimulator, SimulationError, fmu_defaults
+from .simulation import RIG_FMU, RTOL, BundleRun, FmuSimulator, SimulationError, fmu_defaults, record_length
 from .stability import PERTURBATIONS, verdict_stability
 from .stats import sigmas
 
@@ -47,7 +49,10 @@ def noise_levels(case: Case) -> dict[str, dict[str, float]]:
     autocorrelation < 0.05), so simulated signals get the same noise floor."""
     out = {}
     for name, b in case.bundles.items():
-        lv = {}
+        lv: dict[str, float] = {}
+        if isinstance(b, PeaksBundle):  # no signals: the statistics are of the maxima
+            out[name] = lv
+            continue
         for c in SIGNALS:
             if c in b.data.columns:
                 y = b.data[c].to_numpy()
@@ -66,8 +71,7 @@ def default_simulator(case: Case, *, jaw_scatter: float = 0.0, replicates: int =
     (replicates.py); the phases, drawn from `seed`, are the same at every parameter value. A
     bolted bundle runs once: its record is one whole tightening, and its runs are the costlier
     ones."""
-    runs = {n: BundleRun(b.meta.rig, b.meta.speed, float(b.data.time_s.iloc[-1]))
-            for n, b in case.bundles.items()}
+    runs = {n: BundleRun(b.meta.rig, b.meta.speed, record_length(b)) for n, b in case.bundles.items()}
     if jaw_scatter > 0:
         runs = replicated(runs, {"hopkinson_bar": replicates}, jaw_scatter, seed)
     return FmuSimulator(runs, rtol=rtol)
@@ -167,7 +171,10 @@ def _reference_base(ref: Case, measured: Mapping[str, Features], missing: list[s
     base = BaseRun(label=f"reference {ref.name}")
     for name, b in ref.bundles.items():
         if name in measured:
-            base.segmentations[name], base.features[name] = bundle_features(b)
+            if isinstance(b, PeaksBundle):
+                base.features[name] = peak_features(b)
+            else:
+                base.segmentations[name], base.features[name] = bundle_features(b)
     missing.append(f"compared against the measured case {ref.name} instead of a simulation: "
                    "no calibration, no candidate ranking")
     return base

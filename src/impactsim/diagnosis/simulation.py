@@ -15,6 +15,8 @@ import numpy as np
 
 from ..config.presets import speed_levels
 from ..cs_recording import StopAt, extracted, record_cs
+from ..measurement import Bundle
+from ..measurement.peaks import PeaksBundle
 from ..paths import FMUS
 
 # the FMU solver's relative tolerance: `make bench-tolerance` compares the features it gives
@@ -22,6 +24,9 @@ from ..paths import FMUS
 RTOL = 1e-8
 
 RIG_FMU = {"hopkinson_bar": "HammerOnBar.fmu", "bolted_joint": "HammerOnBoltedJoint.fmu"}
+# the simulated record of a peak-statistics bundle, which has no record of its own: about 30-40
+# main impacts at every power level after the run-up
+PEAKS_RECORD_S = 1.0
 # bundle column -> FMU output. Bolted joint: the spec's torque is "at the socket / bolt head";
 # socket_tau is the torque the socket puts on the bolt head (measured_torque there is the head's
 # friction-side torque, a different quantity).
@@ -49,6 +54,11 @@ def fmu_defaults(rig: str, fmu_dir: Path | None = None) -> dict[str, float]:
         if v.causality == "parameter" and v.type == "Real" and v.start is not None:
             out[v.name] = float(v.start)
     return out
+
+
+def record_length(bundle: Bundle | PeaksBundle) -> float:
+    """Simulated seconds of a bundle: its record's, or PEAKS_RECORD_S for peak statistics."""
+    return PEAKS_RECORD_S if isinstance(bundle, PeaksBundle) else float(bundle.data.time_s.iloc[-1])
 
 
 class SimulationError(RuntimeError):

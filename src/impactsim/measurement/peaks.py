@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..config.errors import ConfigError
 from ..config.schema import load_yaml_model
@@ -17,6 +17,10 @@ from .bundle import BundleBase, BundleHeader
 from .errors import MeasurementError
 
 PEAKS_FORMAT = "impact-peaks/1"
+# the rate the published maxima were found at when a bundle does not say (the paper's DAQ: 50 kHz
+# on the torsional Hopkinson bar, 150 kHz on the bolted-joint rig); the simulated side of the
+# bundle is sampled alike before its maxima are taken
+DAQ_RATE_HZ = {"hopkinson_bar": 50e3, "bolted_joint": 150e3}
 
 
 class PeakStats(BaseModel):
@@ -30,6 +34,13 @@ class PeaksMeta(BundleHeader):
     format: Literal["impact-peaks/1"]
     peak_torque_Nm: PeakStats
     source: str | None = None
+    sample_rate_hz: float | None = Field(None, gt=0, description="DAQ rate of the maxima (default: rig)")
+
+    @model_validator(mode="after")
+    def _rate(self) -> PeaksMeta:
+        if self.sample_rate_hz is None:
+            self.sample_rate_hz = DAQ_RATE_HZ[self.rig]
+        return self
 
 
 @dataclass(frozen=True)

@@ -52,6 +52,32 @@ package ImpactWrenchTests "Test models for tests/models: the ImpactWrench compon
     der(E_loss_housing) = housing.P_loss;
   end EnergyHammerOnBar;
 
+  model SpeedRamp "Flange turned at a prescribed speed a t (a position source with its angle and speed as states)"
+    parameter Real a(unit = "rad/s2") = 1 "Angular acceleration";
+    ImpactWrench.Interfaces.Flange_a flange "Driven flange";
+    Real phi(unit = "rad", start = 0, fixed = true) "Angle";
+    Real w(unit = "rad/s", start = 0, fixed = true) "Speed";
+  equation
+    der(phi) = w;
+    der(w) = a;
+    flange.phi = phi;
+  end SpeedRamp;
+
+  model MotorLine "The motor with its stator grounded and its rotor driven at a prescribed speed ramp w = w_end t / t_end: the torque-speed line of a level law, point by point"
+    parameter Real w_end(unit = "rad/s") = 2200 "Rotor speed at t_end (above every no-load speed)";
+    parameter Real t_end(unit = "s") = 1 "Duration of the ramp";
+    ImpactWrench.Sources.BrushlessMotor motor "Motor under test";
+    SpeedRamp ramp(a = w_end / t_end) "Rotor drive";
+    ImpactWrench.Components.Housing housing "Stator, grounded";
+    Real w(unit = "rad/s") "Prescribed rotor speed";
+    Real tau(unit = "N.m") "Motor torque on the rotor";
+  equation
+    connect(motor.support, housing.flange);
+    connect(motor.flange, ramp.flange);
+    w = ramp.w;
+    tau = motor.tau_m;
+  end MotorLine;
+
   model PulseTrain "Smooth torque pulses like an impact wrench's: peak * max(0, sin(2 pi f t))^p (p = 400 at 40 Hz: about 0.8 ms above 10 % of the peak)"
     constant Real pi = 3.141592653589793;
     parameter Real peak(unit = "N.m") = 400 "Pulse peak";
