@@ -35,6 +35,33 @@ STAB = {"effect": "thread_friction_preload", "of": 2, "significant_in": 1,
                    {"relative_change": 1e-5, "reduction": 0.2, "significant": False}]}
 
 
+BLIND = {"hand_reaction": {"effect": "hand_reaction", "identifiable": False, "changed_rows": 0,
+                           "reason": "hand_reaction at housing.k_hand 15 changes no feature ...",
+                           "largest": {"bundle": "hb_fast", "shift": 0.3}},
+         "battery_sag": {"effect": "battery_sag", "identifiable": True, "changed_rows": 2, "reason": "",
+                         "largest": {}}}
+
+
+def test_a_candidate_not_identifiable_is_listed_with_its_reason_and_never_the_verdict() -> None:
+    d = build_document("ex", calibrated_on=["hb_medium"], parameters={}, localization=LOC,
+                       gaps={"calibrate": 0.8, "diagnose": 3.4, "holdout": 3.1}, ranking=RANK,
+                       verdict="thread_friction_preload", rule="rule", identifiability=BLIND)
+    validate(d)
+    last = d["ranking"][-1]
+    assert [r["effect"] for r in d["ranking"]] == ["thread_friction_preload", "battery_sag", "hand_reaction"]
+    assert last["identifiable"] is False and last["reason"].startswith("hand_reaction at")
+    assert last["parameters"] == {} and last["reduction"] == 0.0
+    assert last["gap_holdout_after"] == last["gap_holdout_before"] == 3.1
+    bad = copy.deepcopy(d)
+    bad["ranking"] = [last]
+    bad["verdict"] = "hand_reaction"
+    with pytest.raises(ReportError, match="not identifiable is the verdict"):
+        validate(bad)
+    del bad["ranking"][0]["reason"]
+    with pytest.raises(ReportError, match="without a reason"):
+        validate(bad)
+
+
 def test_stability_record_is_validated_and_kept() -> None:
     d = doc()
     d["stability"] = copy.deepcopy(STAB)
@@ -51,7 +78,7 @@ def test_document_has_the_spec_fields(tmp_path) -> None:
     assert d["ranking"][0]["reduction"] == pytest.approx(0.6452, abs=1e-4)
     assert set(d["ranking"][0]) == {"effect", "key_element", "parameters", "gap_diagnose_before",
                                     "gap_diagnose_after", "gap_holdout_before", "gap_holdout_after",
-                                    "reduction"}
+                                    "reduction", "identifiable"}
     p = write_json(d, tmp_path / "diagnosis.json")
     assert json.loads(p.read_text()) == d and "NaN" not in p.read_text()
 

@@ -155,7 +155,10 @@ def test_candidates_are_judged_against_the_base_refit_control(tmp_path: Path) ->
     assert ctl["parameters"]["bolted_joint:boltHead.J"] == pytest.approx(4e-5, rel=0.35)
     assert ctl["gap"]["holdout"] < 0.5 * d["baseline"]["gap"]["holdout"]
     assert all(r["gap_holdout_before"] == pytest.approx(ctl["gap"]["holdout"]) for r in d["ranking"])
-    assert all("bolted_joint:boltHead.J" in r["parameters"] for r in d["ranking"])
+    # the stand-in engine has no Stribeck friction: not identifiable, listed, not fitted
+    blind = [r for r in d["ranking"] if not r["identifiable"]]
+    assert [r["effect"] for r in blind] == ["stribeck_thread"] and blind[0]["parameters"] == {}
+    assert all("bolted_joint:boltHead.J" in r["parameters"] for r in d["ranking"] if r["identifiable"])
     assert d["verdict"] == "none" and "relative to the control" in d["significance_rule"]
     assert "Judged against a control" in o.html_path.read_text()
 
@@ -180,17 +183,24 @@ def test_candidate_fits_start_in_the_given_order() -> None:
     assert started == items and out == [it.upper() for it in items]
 
 
-def test_a_candidate_is_not_credited_with_a_better_base_refit(tmp_path: Path) -> None:
+def test_a_candidate_is_not_credited_with_a_better_base_refit(tmp_path: Path,
+                                                              monkeypatch: pytest.MonkeyPatch) -> None:
     """The control re-fits the bolt-head inertia with a small budget and stops at a grid point;
     a candidate that does nothing here (the stand-in engine has no hand) re-fits it with more
     evaluations and lands nearer the truth (3.6e-5 against 3e-5; truth 4e-5), which alone
     explained 641 of the holdout chi². The control takes that value too (a base-only point that
     fits the fitting bundles better), so the candidate explains nothing."""
+    from impactsim.diagnosis import run
     from impactsim.diagnosis.generator import generate_case
+    from impactsim.diagnosis.identifiability import Identifiability
 
     case = generate_case(tmp_path / "c", None, seed=3, simulator=fake_engine,
                          parameters={"bolted_joint:boltHead.J": 4e-5},
                          bundles=["hb_medium", "bj_medium", "bj_fast"])
+    # identifiability.py would not fit a candidate that cannot act (test_run's other cases): taken
+    # as identifiable here, so that the control's share of the re-fit is what is tested
+    monkeypatch.setattr(run, "check_identifiability",
+                        lambda names, *a: {n: Identifiability(n, True, "", 1, {}) for n in names})
     o = diagnose(case, tmp_path / "out", simulator_factory=lambda c: fake_engine,
                  effects=["hand_reaction"], max_evaluations=4, n_boot=100, progress=False)
     d = json.loads(o.json_path.read_text())
@@ -212,14 +222,18 @@ def test_an_interrupted_diagnosis_resumes_where_it_stopped(tmp_path: Path) -> No
     case = generate_case(tmp_path / "c", "anvil_torsion_mode", seed=1, simulator=fake_engine,
                          bundles=["hb_medium", "hb_fast", "hb_slow"])
     flags = ("anvil.anvil_torsion_mode", "motor.battery_sag")
-    state: dict = {"stop": False, "seen": []}
+    state: dict = {"stop": False, "seen": [], "calls": {}}
 
     def engine(params, bundles=None):
         on = [f for f in flags if params.get(f)]
-        if on and on[0] not in state["seen"]:
-            state["seen"].append(on[0])
-        if state["stop"] and len(state["seen"]) > 1 and on == state["seen"][1:2]:
-            raise KeyboardInterrupt  # Ctrl-C during the second candidate's fit
+        if on:
+            # a candidate's first run is its identifiability check (identifiability.py), its
+            # second the first of its fit: `seen` is the order of the fits
+            n = state["calls"][on[0]] = state["calls"].get(on[0], 0) + 1
+            if n == 2 and on[0] not in state["seen"]:
+                state["seen"].append(on[0])
+            if state["stop"] and len(state["seen"]) > 1 and on == state["seen"][1:2]:
+                raise KeyboardInterrupt  # Ctrl-C during the second candidate's fit
         return fake_engine(params, bundles)
 
     # without the redraw of the best candidate (stability.py): it simulates that candidate again
@@ -229,22 +243,22 @@ def test_an_interrupted_diagnosis_resumes_where_it_stopped(tmp_path: Path) -> No
     full = diagnose(case, tmp_path / "full", **kw)
     assert not (tmp_path / "full" / "checkpoint").exists()
     first = state["seen"][0]
-    state.update(stop=True, seen=[])
+    state.update(stop=True, seen=[], calls={})
     with pytest.raises(KeyboardInterrupt):
         diagnose(case, tmp_path / "out", **kw)
     assert not (tmp_path / "out" / "diagnosis.json").exists()
     with pytest.raises(CheckpointError, match="different case, FMU, option"):
         diagnose(case, tmp_path / "out", resume=True, **{**kw, "max_evaluations": 5})
-    state.update(stop=False, seen=[])
+    state.update(stop=False, seen=[], calls={})
     o = diagnose(case, tmp_path / "out", resume=True, **kw)
     assert first not in state["seen"]  # the finished fit came from the checkpoint
     assert json.loads(o.json_path.read_text()) == json.loads(full.json_path.read_text())
     assert not (tmp_path / "out" / "checkpoint").exists()
     # a run that is not resumed starts afresh
-    state.update(stop=True, seen=[])
+    state.update(stop=True, seen=[], calls={})
     with pytest.raises(KeyboardInterrupt):
         diagnose(case, tmp_path / "out2", **kw)
-    state.update(stop=False, seen=[])
+    state.update(stop=False, seen=[], calls={})
     diagnose(case, tmp_path / "out2", **kw)
     assert first in state["seen"]
 
@@ -270,3 +284,28 @@ def test_the_fit_progress_counts_every_bundle_run(tmp_path: Path, capsys: pytest
     shown = [int(n) for n in re.findall(r"(\d+) bundle runs", err)]
     assert "fitting anvil_torsion_mode" in err and "fitting battery_sag" in err
     assert shown and max(shown) == sum(runs[1:]) > 10  # runs[0]: the base simulation
+
+
+def test_a_best_candidate_that_holds_in_one_redraw_only_is_not_the_verdict(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The anvil case of the first test, its redraws replaced by a record in which the anvil stays
+    significant in 1 of 5 (a chaotic model's edge case): the verdict is none, the ranking keeps
+    the anvil first with its share, and the report says why."""
+    from impactsim.diagnosis import run
+    from impactsim.diagnosis.generator import generate_case
+
+    case = generate_case(tmp_path / "case_anvil", "anvil_torsion_mode", seed=1, simulator=fake_engine,
+                         bundles=["hb_medium", "hb_fast", "hb_slow"])
+    points = [{"relative_change": d, "reduction": 0.5, "delta_chi2": 1.0, "delta_chi2_signature": 1.0,
+               "delta_chi2_lower": 1.0, "significant": d == 0.0} for d in (0.0, 1e-5, -1e-5, 2e-5, -2e-5)]
+    monkeypatch.setattr(run, "_stability", lambda name, *a: {
+        "effect": name, "points": points, "significant_in": 1, "of": 5, "reduction_range": [0.5, 0.5],
+        "delta_chi2_lower_range": [1.0, 1.0]})
+    o = diagnose(case, tmp_path / "out", simulator_factory=lambda c: fake_engine,
+                 effects=["battery_sag", "anvil_torsion_mode"], max_evaluations=4, n_boot=100, progress=False)
+    d = json.loads(o.json_path.read_text())
+    assert d["verdict"] == "none"
+    top = d["ranking"][0]
+    assert top["effect"] == "anvil_torsion_mode" and top["significant"] is True
+    assert (top["significant_in"], top["of"]) == (1, 5)
+    assert "only 1 of the 5 predictions" in o.html_path.read_text()

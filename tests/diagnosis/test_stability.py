@@ -6,7 +6,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from impactsim.diagnosis.stability import perturbed, stability_sentence, verdict_stability
+from impactsim.diagnosis.stability import holds, perturbed, stability_sentence, verdict_stability
 
 
 def test_perturbation_scales_every_value_and_keeps_a_zero_magnitude() -> None:
@@ -32,6 +32,9 @@ def test_record_counts_the_points_and_words_the_edge() -> None:
     assert stab["significant_in"] == 3 and stab["of"] == 5
     assert stab["reduction_range"] == pytest.approx([0.4, 1.0])
     words = stability_sentence(stab)
-    assert "3 of the 5" in words and "0.40–1.00" in words and "edge of the rule" in words
+    assert "only 3 of the 5" in words and "0.40–1.00" in words and "not the verdict" in words
+    assert not holds(stab)  # 3 of 5: two redraws flipped it
+    assert holds({**stab, "significant_in": 4})  # one redraw may flip
     steady = {**stab, "significant_in": 5, "reduction_range": [0.621, 0.622]}
     assert "stays 0.62" in stability_sentence(steady) and "all 5" in stability_sentence(steady)
+    assert holds(steady)

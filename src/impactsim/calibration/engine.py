@@ -1,11 +1,10 @@
 """Simulation engine for calibration: one evaluation = one short run at one speed, reduced to
 the per-impact pulse table and a few state features.
 
-The engine is a small interface so the single-FMU reference (fast) and the co-simulation master
-can be swapped. Measured on this machine (medium, 0.4 s, output every 20 us): HammerOnBar.fmu
-through fmpy ~2 s wall per simulated second at the FMU's default rtol 1e-10 (1.2 s at 1e-6);
-master.run(HammerMechanism.fmu + HopkinsonBar.fmu, Jacobi, 2 us step) ~49 s per simulated second.
-So FmuEngine on the combined FMU is the default.
+The engine is a small interface (`Engine`) so that the combined reference FMU and the
+co-simulation master can be swapped; `FmuEngine` runs one combined FMU (tool + rig, default
+`HammerOnBar.fmu`) through `cs_recording`, the default. Speeds of both: benchmarks/README.md
+("one engine").
 """
 
 from __future__ import annotations

@@ -66,14 +66,18 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                    control: Mapping[str, Any] | None = None,
                    how_far: Mapping[str, Any] | None = None,
                    stability: Mapping[str, Any] | None = None,
-                   left_out: Mapping[str, str] | None = None) -> dict[str, Any]:
+                   left_out: Mapping[str, str] | None = None,
+                   identifiability: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, Any]:
     """The `impact-diagnosis/1` document. Besides the spec's fields it carries
     `significance_rule`, `gap_definition`, `status` ("complete"/"partial") and `missing`
     (what could not be done), so a partial report says what is missing, `how_far`: the
     best candidate's gap before and after per feature and bundle set (how_far.py), and
     `stability`: the best candidate's result with its holdout prediction drawn again
     (stability.py), and `left_out`: the unreadable bundles the user chose to leave out
-    (`--skip-bad-bundles`), bundle -> why (the report is then partial)."""
+    (`--skip-bad-bundles`), bundle -> why (the report is then partial). `identifiability`:
+    identifiability.py's record per candidate checked; every ranking entry says whether it was
+    identifiable, and the candidates that were not (never fitted) follow the fitted ones with
+    their reason, their gaps the "before" ones and reduction 0."""
     loc = localization[localization.z.notna()] if len(localization) else localization
     doc: dict[str, Any] = {
         "format": FORMAT,
@@ -126,7 +130,19 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                 # beyond the spec: the significance statistics (ranking.RULE)
                 **{k: (_num(getattr(r, k)) if k != "significant" and k != "within_margin"
                        else bool(getattr(r, k)))
-                   for k in RANK_EXTRA if hasattr(r, k)}})
+                   for k in RANK_EXTRA if hasattr(r, k)}, "identifiable": True})
+    if stability and doc["ranking"] and doc["ranking"][0]["effect"] == stability.get("effect"):
+        # the spec's per-candidate share of redraws in which it stayed significant (the best one)
+        doc["ranking"][0].update(significant_in=int(stability["significant_in"]), of=int(stability["of"]))
+    before = control["gap"] if control else gaps
+    for name, rec in (identifiability or {}).items():
+        if not rec["identifiable"]:
+            doc["ranking"].append({
+                "effect": name, "key_element": EFFECTS[name].key_element, "parameters": {},
+                **{f"gap_{s}_{when}": _num(before.get(s)) for s in ("diagnose", "holdout")
+                   for when in ("before", "after")},
+                "reduction": 0.0, "significant": False, "identifiable": False, "reason": rec["reason"],
+                "largest_shift": _plain(rec["largest"])})
     return doc
 
 
@@ -192,6 +208,13 @@ def validate(doc: Mapping[str, Any]) -> None:
         vals = {k: need(e, k, num, w, nullable=True) for k in
                 ("gap_diagnose_before", "gap_diagnose_after", "gap_holdout_before", "gap_holdout_after",
                  "reduction")}
+        ident = e.get("identifiable") if isinstance(e, Mapping) else None
+        if ident is not None and not isinstance(ident, bool):
+            bad.append(f"{w}.identifiable: expected true or false")
+        if ident is False and not e.get("reason"):
+            bad.append(f"{w}: not identifiable without a reason")
+        if ident is False and i == 0 and doc.get("verdict") == name:
+            bad.append(f"{w}: a candidate that is not identifiable is the verdict")
         hb, ha, red = vals["gap_holdout_before"], vals["gap_holdout_after"], vals["reduction"]
         if None not in (hb, ha, red) and hb > 0 and abs(red - (1 - ha / hb)) > 1e-9:
             bad.append(f"{w}.reduction: {red} != 1 - gap_holdout_after / gap_holdout_before")

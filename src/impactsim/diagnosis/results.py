@@ -42,7 +42,8 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
            cand_tables: Mapping[str, pd.DataFrame] | None = None,
            base_params: Mapping[str, float] | None = None, calibrated_on: list[str] | None = None,
            calibration: Mapping | None = None, control: Mapping | None = None,
-           stability: Mapping | None = None, left_out: Mapping[str, str] | None = None) -> Outcome:
+           stability: Mapping | None = None, left_out: Mapping[str, str] | None = None,
+           identifiability: Mapping[str, Mapping] | None = None) -> Outcome:
     """Write `diagnosis.json` (validated), `report.html`, its figures and the CSV tables of
     what run.py found into `out_dir`; `simsegs` are the simulated segmentations the signal
     figure shows beside the measured ones `msegs`; `left_out`: the unreadable bundles the user
@@ -59,7 +60,7 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
                                                 min_fraction=MIN_FRACTION) + (
                                     f"; gaps before and reductions are relative to the control "
                                     f"{CONTROL} (the same base re-fit without an effect)" if control else ""),
-                                missing=missing, left_out=left_out)
+                                missing=missing, left_out=left_out, identifiability=identifiability)
     jpath = report.write_json(doc, out_dir / "diagnosis.json")
     # the summary first, in words; the method last, for whoever checks the numbers
     roles = {n: case.role(n) for n in case.bundles} if case is not None else {}
@@ -82,6 +83,11 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
                      heatmap(loc, out_dir / "heatmap.png", bundles=list(measured), roles=roles),
                      "z per C&C² state (rows) and feature (columns), one panel per bundle; red: simulation "
                      "above the measurement, blue: below."))
+    blind = [r for r in doc["ranking"] if r.get("identifiable") is False]
+    if blind:
+        sections.append(("Not identifiable from these signals", "<ul>" + "".join(
+            f"<li><b>{r['effect']}</b>: {html.escape(r['reason'])}. Not fitted, never the verdict.</li>"
+            for r in blind) + "</ul>"))
     if ranking is not None and len(ranking):
         parts = _ranking_parts(out_dir, doc, ranking, loc, gaps, control, far, cand_tables or {},
                                case, list(measured), roles, verdict)

@@ -22,6 +22,8 @@ from .candidates import CandidateFits
 from .checkpoint import Checkpoint, signature
 from .effects import CONTROL, EFFECTS, refit_space
 from .features import Features
+from .identifiability import Identifiability
+from .identifiability import check as check_identifiability
 from .inputs import read_inputs
 from .localisation import gap, localise
 from .peaks import peak_features
@@ -32,7 +34,7 @@ from .replicates import replicated
 from .results import Outcome, finish
 from .segmentation import Segmentation
 from .simulation import RIG_FMU, RTOL, BundleRun, FmuSimulator, SimulationError, fmu_defaults, record_length
-from .stability import PERTURBATIONS, verdict_stability
+from .stability import PERTURBATIONS, holds, verdict_stability
 from .stats import sigmas
 
 SimulatorFactory = Callable[[Case], Callable]
@@ -131,7 +133,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     out = finish(out_dir, case.name, case, measured, inputs.segmentations, loc, d.ranking, d.verdict,
                  missing, shown, gaps=gaps, cand_tables=d.tables, base_params=base.parameters,
                  calibrated_on=base.calibrated_on, calibration=base.calibration, control=d.control,
-                 stability=d.stability, left_out=inputs.left_out)
+                 stability=d.stability, left_out=inputs.left_out,
+                 identifiability={n: i.as_dict() for n, i in d.identifiability.items()})
     if base.ckpt is not None:  # the report holds everything now
         base.ckpt.remove()
     return out
@@ -164,6 +167,7 @@ class Decision:
     control: dict | None = None
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     segmentations: dict[str, dict[str, Segmentation]] = field(default_factory=dict)
+    identifiability: dict[str, Identifiability] = field(default_factory=dict)
 
 
 def _reference_base(ref: Case, measured: Mapping[str, Features], missing: list[str]) -> BaseRun:
@@ -260,6 +264,8 @@ def _fit_and_rank(case: Case, measured: Mapping[str, Features], metas: Mapping, 
     missing += [f"{n}: acts on no fitting bundle's rig, not tried" for n in names
                 if not rigs & set(EFFECTS[n].rigs)]
     names = [n for n in names if rigs & set(EFFECTS[n].rigs)]
+    ident = _identifiability(case, names, base, measured, metas, noise, status)
+    names = [n for n in names if ident[n].identifiable]
     fits = CandidateFits(case, measured, metas, noise, base.features, base.parameters, sigma,
                          status.counting(base.simulate), base.ckpt, max_evaluations,
                          _refit(rigs, base.parameters) if refit_base else {}, workers=workers,
@@ -281,24 +287,41 @@ def _fit_and_rank(case: Case, measured: Mapping[str, Features], metas: Mapping, 
             refs[name] = ref
     if fits.control and cands:
         fits.best_control([params[n] for n in names if n in params])
-    d = Decision(control=fits.control, segmentations=fits.segmentations)
+    d = Decision(control=fits.control, segmentations=fits.segmentations, identifiability=ident)
+    if fits.control:
+        d.tables[CONTROL] = localise(measured, fits.control["features"], sigma)
+        fits.control["gap"] = {r: gap(d.tables[CONTROL], case.names(r)) for r in report.SETS}
     if not cands:
         return d
     control = fits.control["features"] if fits.control else None
     rk = rank_candidates(measured, base.features, cands, diagnose=case.diagnose, holdout=fits.hold,
                          parameters=params, n_boot=n_boot, sigma=sigma, control=control, references=refs)
     d.ranking, d.verdict = rk.table, rk.verdict
-    d.tables = {n: localise(measured, f, sigma) for n, f in cands.items()}
-    if fits.control:
-        d.tables[CONTROL] = localise(measured, fits.control["features"], sigma)
-        fits.control["gap"] = {r: gap(d.tables[CONTROL], case.names(r)) for r in report.SETS}
+    d.tables.update({n: localise(measured, f, sigma) for n, f in cands.items()})
     top = str(d.ranking.effect.iloc[0])
     if stability and top in cands:
         try:
             d.stability = _stability(top, fits, cands, params, refs, n_boot, progress)
         except (SimulationError, ValueError) as e:
             missing.append(f"stability of {top} not checked: {e}")
+    if d.verdict != "none" and d.stability is not None and not holds(d.stability):
+        d.verdict = "none"  # significant in one draw of the chaos, not in the redraws
+    elif d.verdict != "none" and d.stability is None:
+        missing.append(f"{d.verdict} not drawn again (stability): the verdict rests on one draw")
     return d
+
+
+def _identifiability(case: Case, names: list[str], base: BaseRun, measured: Mapping[str, Features],
+                     metas: Mapping, noise: Mapping, status: FitProgress) -> dict[str, Identifiability]:
+    """identifiability.py on every bundle (checkpointed); only the identifiable are fitted."""
+    saved = base.ckpt.load("identifiability") if base.ckpt is not None else None
+    if saved is not None and set(saved) >= set(names):
+        return {n: saved[n] for n in names}
+    out = check_identifiability(names, status.counting(base.simulate), base.parameters, base.features,
+                                measured, metas, noise, [b for b in case.names() if b in measured])
+    if base.ckpt is not None:
+        base.ckpt.save("identifiability", out)
+    return out
 
 
 def _stability(name: str, fits: CandidateFits, cands: Mapping, params: Mapping, refs: Mapping,

@@ -13,7 +13,9 @@ The check: the best candidate's fitted parameters (its own and the re-fitted bas
 1 + d for each d of PERTURBATIONS, the holdout bundles simulated again there, and the same rule
 applied to each prediction, with the fitting bundles' features and the candidate's magnitude-0
 reference held. The report gives the spread of the reduction and in how many of the points the
-candidate is significant. It informs and does not decide: the verdict stays the ranking's.
+candidate is significant, and that decides: a best candidate significant in fewer than
+MIN_SHARE of the points (the fit's own and its redraws) is not the verdict (`holds`), since one
+draw of the chaos made it significant and the next would not.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import pandas as pd
 from .features import Features
 
 PERTURBATIONS = (1e-5, -1e-5, 2e-5, -2e-5)
+MIN_SHARE = 0.8  # of the points (4 of 5): one redraw may flip, two may not
 KEYS = ("reduction", "delta_chi2", "delta_chi2_signature", "delta_chi2_lower", "significant")
 
 
@@ -65,6 +68,11 @@ def verdict_stability(effect: str, parameters: Mapping[str, float],
             "delta_chi2_lower_range": [min(q05), max(q05)] if q05 else None}
 
 
+def holds(stab: Mapping[str, Any]) -> bool:
+    """The best candidate stays the verdict: significant in at least MIN_SHARE of the points."""
+    return stab["significant_in"] >= MIN_SHARE * stab["of"] - 1e-12
+
+
 def stability_sentence(stab: Mapping[str, Any]) -> str:
     """The report's words for a stability record."""
     n, k = stab["of"], stab["significant_in"]
@@ -80,9 +88,13 @@ def stability_sentence(stab: Mapping[str, Any]) -> str:
         holds = f"{stab['effect']} is significant in all {n} predictions"
     elif k == 0:
         holds = f"{stab['effect']} is significant in none of the {n} predictions"
+    elif k >= MIN_SHARE * n - 1e-12:
+        holds = (f"{stab['effect']} is significant in {k} of the {n} predictions (at least "
+                 f"{MIN_SHARE:.0%} needed)")
     else:
-        holds = (f"{stab['effect']} is significant in {k} of the {n} predictions: the result is at "
-                 "the edge of the rule")
+        holds = (f"{stab['effect']} is significant in only {k} of the {n} predictions (at least "
+                 f"{MIN_SHARE:.0%} needed): one draw of the chaos made it significant, so it is not "
+                 "the verdict")
     return (f"Predicted again at the fitted parameters changed by up to {d:.0e} of themselves "
             f"({n - 1} runs beside the fit's own, a change far below what the fit resolves), {spread} "
             f"and {holds}.")

@@ -113,9 +113,16 @@ def _stability(doc: Mapping[str, Any]) -> str:
 def which_html(doc: Mapping[str, Any]) -> str:
     """The verdict's evidence: what the effect was fitted to, how far the held-out gap shrinks,
     how sure that is; with no verdict, the closest candidate and why it falls short."""
-    ranking = doc.get("ranking") or []
+    blind = [r["effect"] for r in doc.get("ranking") or [] if r.get("identifiable") is False]
+    blind_text = (f"<p>Not identifiable from these signals (not fitted, never the verdict): "
+                  f"{html.escape(', '.join(blind))}; the reasons are below.</p>" if blind else "")
+    ranking = [r for r in doc.get("ranking") or [] if r.get("identifiable") is not False]
     if not ranking:
-        return "<p>No candidate effect was evaluated.</p>"
+        return blind_text or "<p>No candidate effect was evaluated.</p>"
+    return _which_fitted(doc, ranking) + blind_text
+
+
+def _which_fitted(doc: Mapping[str, Any], ranking: list[Mapping[str, Any]]) -> str:
     hold = "held-out bundles (never fitted)"
     best = ranking[0]
     v = doc["verdict"]
@@ -169,6 +176,9 @@ def which_html(doc: Mapping[str, Any]) -> str:
              f"Closest: <b>{html.escape(best['effect'])}</b> (gap {_gap(best['gap_holdout_before'])} → "
              f"{_gap(best['gap_holdout_after'])})"]
     reasons = why_not(best)
+    if not reasons and best.get("of"):
+        reasons = [f"it passes the rule on its fit's own holdout prediction, but only in "
+                   f"{best['significant_in']} of {best['of']} predictions drawn again (below)"]
     parts.append(": " + "; ".join(reasons) + ".</p>" if reasons else ".</p>")
     parts.append(_stability(doc))
     parts.append("<p>What remains is then a difference none of the candidates is: the model's structure "
