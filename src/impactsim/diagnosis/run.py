@@ -93,7 +93,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     `out_dir/checkpoint/` as they finish; `resume`: take the finished ones from there
     (checkpoint.py; CheckpointError if they were made with other inputs). `stability`: the best
     candidate's holdout predicted again at its parameters changed by a few parts in 1e5
-    (stability.py; it informs the report and does not change the verdict). The case is read
+    (stability.py; a best candidate significant in fewer than 4 of its 5 predictions is not the
+    verdict). The case is read
     and every measured bundle's features computed before anything else (inputs.py): a case with
     any unreadable bundle raises `InputErrors` and nothing is written, unless
     `skip_bad_bundles`, which leaves those bundles out and names them first in the report."""
