@@ -21,6 +21,7 @@ package BaseClasses "Partial assemblies shared by the FMU models and the combine
     output Real jaw_torque(unit = "N.m") "Jaw contact torque on the anvil";
     output Real top_force(unit = "N") "Anvil-top contact force (jump-over 6a)";
     output Real spring_force(unit = "N") "Hammer spring force";
+    output Real reaction_torque(unit = "N.m") "Torque the housing exerts on its holder, positive in the tightening direction (bundle column reaction_torque_Nm)";
   equation
     connect(motor.support, housing.flange);
     connect(gear.support, housing.flange);
@@ -45,10 +46,11 @@ package BaseClasses "Partial assemblies shared by the FMU models and the combine
     jaw_torque = jaws.tau_c;
     top_force = if jaws.e > 0 and jaws.e < jaws.beta and jaws.d_z > 0 and jaws.d_z < jaws.d_t and jaws.d_z < jaws.d_b then jaws.f_top else 0;
     spring_force = spring.f;
+    reaction_torque = housing.tau_holder;
     spring.n_pass = jaws.N_pass;
     cam.n_pass = jaws.N_pass;
     annotation(Documentation(info="<html>
-<p>The impact wrench from the C motor/battery to the CSS anvil: housing (C user/housing) - BrushlessMotor - rotor - PlanetaryGear (CSS) - drive shaft (CSS) - BallCam (WSP ball/V-groove) and HammerSpring (CSS) - Hammer (CSS) - JawContact (WSP jaws, anvil top in 6a) - Anvil (CSS). The jaw passage index of the jaw contact drives the per-passage scatter of cam and spring. Outputs for the C&amp;C&sup2;-Sequence classifier: motor, hammer and anvil speed, hammer travel, engagement, jaw torque, anvil-top force, spring force. Acts in all states 1&ndash;6b. The power level is <code>motor.n0_rpm</code>.</p>
+<p>The impact wrench from the C motor/battery to the CSS anvil: housing (C user/housing) - BrushlessMotor - rotor - PlanetaryGear (CSS) - drive shaft (CSS) - BallCam (WSP ball/V-groove) and HammerSpring (CSS) - Hammer (CSS) - JawContact (WSP jaws, anvil top in 6a) - Anvil (CSS). The jaw passage index of the jaw contact drives the per-passage scatter of cam and spring. Outputs for the C&amp;C&sup2;-Sequence classifier: motor, hammer and anvil speed, hammer travel, engagement, jaw torque, anvil-top force, spring force; and the reaction torque on the holder (hand or fixture). Acts in all states 1&ndash;6b. The power level is <code>motor.n0_rpm</code>.</p>
 </html>"));
   end PartialHammerMechanism;
 

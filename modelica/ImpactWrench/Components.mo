@@ -52,6 +52,7 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     Real w_h(unit = "rad/s", start = 0, fixed = true) "Housing angular velocity";
     Real E_stored(unit = "J") "Kinetic and hand-spring energy (0 when grounded)";
     Real P_loss(unit = "W") "Power dissipated in the hand (0 when grounded)";
+    Real tau_holder(unit = "N.m") "Torque the housing exerts on its holder (hand or fixture), positive in the tightening direction: the reaction torque a sensor at the grip measures";
   equation
     der(phi_h) = w_h;
     J_housing * der(w_h) = flange.tau - k_hand * phi_h - d_hand * w_h;
@@ -59,8 +60,9 @@ package Components "Bodies (CSS), working surface pairs (WSP) and supports of th
     flange.w = if hand_reaction then w_h else 0;
     E_stored = if hand_reaction then 0.5 * J_housing * w_h ^ 2 + 0.5 * k_hand * phi_h ^ 2 else 0;
     P_loss = if hand_reaction then d_hand * w_h ^ 2 else 0;
+    tau_holder = if hand_reaction then k_hand * phi_h + d_hand * w_h else flange.tau;
     annotation(Documentation(info="<html>
-<p>C user/housing: the tool housing that carries the motor stator and the ring gear. Grounded in the base model. With the effect <code>hand_reaction</code> it is a rotational inertia <code>J_housing</code> held by a hand spring&ndash;damper (<code>k_hand</code>, <code>d_hand</code>) and turns under the reaction torques, mostly in recoil and re-acceleration (states 4, 5). The housing angle is integrated in both cases and fed back only with the effect on, so switching it changes no equation structure. All three parameters: estimates.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
+<p>C user/housing: the tool housing that carries the motor stator and the ring gear. Grounded in the base model. With the effect <code>hand_reaction</code> it is a rotational inertia <code>J_housing</code> held by a hand spring&ndash;damper (<code>k_hand</code>, <code>d_hand</code>) and turns under the reaction torques, mostly in recoil and re-acceleration (states 4, 5). The housing angle is integrated in both cases and fed back only with the effect on, so switching it changes no equation structure. All three parameters: estimates. The torque the housing exerts on its holder, <code>tau_holder</code> (the spring&ndash;damper torque of the hand, or, grounded, the whole reaction torque of stator and ring gear), is the bundle column <code>reaction_torque_Nm</code>.</p><p>Parameters marked <i>estimate</i> have no source and are calibrated (<code>configs/cc2.yaml</code>, <code>impactsim calibrate</code>); <i>tuned</i> ones were fitted to the paper's medium-speed pulse (Fig. 15, Table 1); <i>paper</i> ones are the paper's measured values.</p>
 </html>"));
   end Housing;
 

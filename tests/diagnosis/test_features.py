@@ -155,3 +155,17 @@ def test_a_tightening_that_ends_below_the_level_is_censored_not_dropped() -> Non
     assert t.scatter == pytest.approx(0.02 * 11 * 0.025, rel=1e-3)
     reached = feats("bolted_joint", n=24, gain=1250.0, thread=np.full(24, 120.0))
     assert not reached.censored.any()
+
+
+def test_reaction_features_over_each_cycle() -> None:
+    """A reaction torque on the holder that swings sinusoidally once per impact cycle about
+    -1.5 N·m with amplitude 0.5: every cycle (lobe start to the next) has mean -1.5 and swing 1.0;
+    a bundle without the column has neither feature."""
+    t, sig = train(n=20, fs=FS)
+    sig["reaction_torque_Nm"] = -1.5 + 0.5 * np.sin(2 * np.pi * t / 0.025)
+    s = compute_features(segment(t, sig, "hopkinson_bar"), FS).summary
+    assert s.at[("cycle", "reaction_mean"), "value"] == pytest.approx(-1.5, abs=2e-3)
+    assert s.at[("cycle", "reaction_swing"), "value"] == pytest.approx(1.0, rel=1e-3)
+    assert s.at[("cycle", "reaction_mean"), "n"] == 19  # the last impact has no next one
+    plain = feats(n=20)
+    assert ("cycle", "reaction_swing") not in plain.index

@@ -92,3 +92,20 @@ def test_rig_scoped_parameters_act_on_their_rig_only() -> None:
     _, own = sim.run_one("hb", {"hopkinson_bar:socket.k": 4e4})
     assert np.array_equal(plain["torque_Nm"], other["torque_Nm"])
     assert not np.allclose(plain["torque_Nm"], own["torque_Nm"])
+
+
+def test_the_reaction_column_only_on_request(tmp_path) -> None:
+    """The simulator records the reaction torque on the holder always; a case carries it only
+    where asked (a rig with a sensor at the grip), through the same chain as the torque."""
+    def with_reaction(params):
+        out = fake_simulator(params)
+        for t, sig in out.values():
+            sig["reaction_torque_Nm"] = np.full(t.size, -1.5)
+        return out
+
+    plain = read_case(generate_case(tmp_path / "a", None, seed=1, simulator=with_reaction))
+    assert all("reaction_torque_Nm" not in b.data.columns for b in plain.bundles.values())
+    sensed = read_case(generate_case(tmp_path / "b", None, seed=1, simulator=with_reaction, reaction=True))
+    hb = sensed.bundles["hb_medium"]
+    assert "reaction_torque_Nm" in hb.meta.columns and "reaction_torque_Nm" in hb.data.columns
+    assert hb.data.reaction_torque_Nm.median() == pytest.approx(-1.5, abs=0.05)

@@ -25,7 +25,8 @@ HAMMER_IO = {"socket_phi": ("input", "rad"), "socket_w": ("input", "rad/s"), "so
              "motor_speed": ("output", "rad/s"), "hammer_speed": ("output", "rad/s"),
              "anvil_speed": ("output", "rad/s"), "hammer_travel": ("output", "m"),
              "engagement": ("output", "m"),
-             "jaw_torque": ("output", "N.m"), "top_force": ("output", "N"), "spring_force": ("output", "N")}
+             "jaw_torque": ("output", "N.m"), "top_force": ("output", "N"), "spring_force": ("output", "N"),
+             "reaction_torque": ("output", "N.m")}
 
 
 def test_manifest_has_every_joint_in_both_fmi_versions() -> None:

@@ -139,7 +139,8 @@ SIGNATURE_ROWS: dict[str, frozenset[tuple[str, str]]] = {k: frozenset(v) for k, 
                           ("tightening", "gain_trend"), ("tightening", "time_to_preload"),
                           ("tightening", "impacts_to_preload")],
     "hand_reaction": [("4", "abatement_rms"), ("4", "undershoot"), ("5", "quiet_rms"),
-                      ("cycle", "peak_cv"), ("cycle", "impact_interval")],
+                      ("cycle", "peak_cv"), ("cycle", "impact_interval"), ("cycle", "reaction_mean"),
+                      ("cycle", "reaction_swing")],
 }.items()}
 
 

@@ -71,6 +71,9 @@ DESCRIPTIONS: dict[tuple[str, str], tuple[str, str]] = {
     ("cycle", "peak_trend"): ("1/s", "slope of the main peaks over time / mean peak"),
     ("cycle", "interval_trend"): ("1/s", "slope of the impact interval over time / mean interval"),
     ("cycle", "peak_cv"): ("-", "coefficient of variation of the main peaks"),
+    ("cycle", "reaction_mean"): ("N·m", "mean reaction torque on the holder over the cycle"),
+    ("cycle", "reaction_swing"): ("N·m", "maximum - minimum of the reaction torque on the holder over "
+                                         "the cycle"),
     ("tightening", "preload_gain"): ("N", "preload rise per main impact"),
     ("tightening", "gain_trend"): ("-", "slope of preload gain vs preload / mean gain x 25 kN"),
     ("tightening", "thread_peak_trend"): ("-", "slope of thread-torque maxima vs impact number / mean x n"),
@@ -141,6 +144,7 @@ def _cycle_table(seg: Segmentation, hf: np.ndarray) -> pd.DataFrame:
     iv = seg.intervals
     thr = seg.signals.get("thread_torque_Nm")
     pre = seg.signals.get("preload_N")
+    rea = seg.signals.get("reaction_torque_Nm")
     rows = []
     # numpy columns and span arrays, not pandas rows: a diagnosis builds this table for every
     # simulated bundle, and row access made it a tenth of a bundle's evaluation
@@ -185,6 +189,11 @@ def _cycle_table(seg: Segmentation, hf: np.ndarray) -> pd.DataFrame:
                     row["static_thread"] = float(np.median(thr[idx]))
                     row["static_preload"] = float(np.median(pre[idx]))
         row["weak_per_cycle"] = float(weak_count.get(k, 0))
+        if rea is not None and i + 1 < len(main):  # the cycle: this lobe's start to the next one's
+            wr = seg.window(lobe_start, col["lobe_start"][i + 1])
+            if wr.stop - wr.start > 1:
+                row["reaction_mean"] = float(np.mean(rea[wr]))
+                row["reaction_swing"] = float(np.max(rea[wr]) - np.min(rea[wr]))
         if seg.rig == "bolted_joint":
             before, after = col.get("preload_before", nan)[i], col.get("preload_after", nan)[i]
             row["preload_before"] = before
@@ -210,6 +219,8 @@ CYCLE_FEATURES = [("3c", "peak_torque"), ("3c", "pulse_duration"), ("3c", "rise_
                   ("3c", "hf_energy_3c"), ("4", "abatement_rms"), ("4", "undershoot"), ("4", "decay_time"),
                   ("4", "hf_energy_4"), ("5", "quiet_rms"), ("cycle", "impact_interval"),
                   ("cycle", "weak_per_cycle")]
+# with a reaction-torque sensor at the grip (bundle column reaction_torque_Nm)
+REACTION_CYCLE_FEATURES = [("cycle", "reaction_mean"), ("cycle", "reaction_swing")]
 BOLTED_CYCLE_FEATURES = [("3c", "thread_peak"), ("3c", "thread_ratio"), ("3c", "thread_rise_time"),
                          ("3c", "thread_width"),
                          ("tightening", "preload_gain")]
@@ -435,6 +446,7 @@ def compute_features(seg: Segmentation, sample_rate_hz: float, *, seed: int = 0,
     c = _cycle_table(seg, hf)
     wanted = list(CYCLE_FEATURES)
     bundle_feats = dict(BUNDLE_FEATURES)
+    wanted += [f for f in REACTION_CYCLE_FEATURES if f[1] in c.columns]
     if seg.rig == "bolted_joint":
         wanted += [f for f in BOLTED_CYCLE_FEATURES if f[1] in c.columns]
         bundle_feats.update(BOLTED_BUNDLE_FEATURES)

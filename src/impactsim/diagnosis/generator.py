@@ -50,7 +50,9 @@ STOP_MARGIN_S = 0.015
 STATIC_HOLD_S = 3e-3  # the (1 ms median-smoothed) preload must stay at the target this long
 STATIC_SMOOTH_S = 1e-3
 NEXT_IMPACT_S = 0.04  # the impact after a transient crossing comes within this (bolted: 23-26 ms)
-DECIMALS = {"time_s": 7, "torque_Nm": 2, "preload_N": 1, "thread_torque_Nm": 2}
+DECIMALS = {"time_s": 7, "torque_Nm": 2, "preload_N": 1, "thread_torque_Nm": 2, "reaction_torque_Nm": 3}
+UNITS = {"time_s": "s", "torque_Nm": "N*m", "preload_N": "N", "thread_torque_Nm": "N*m",
+         "reaction_torque_Nm": "N*m"}
 
 
 def _runs(seed: int, duration_scale: float) -> dict[str, BundleRun]:
@@ -94,8 +96,7 @@ def _write_bundle(folder: Path, name: str, t: np.ndarray, sig: Mapping[str, np.n
     meta = {"format": "impact-measurement/1", "rig": rig, "speed": speed,
             "motor_speed_rpm": int(speed_levels()[speed]), "sample_rate_hz": int(fs),
             "filter": dict(DEFAULT_FILTER),
-            "columns": {c: {"unit": {"time_s": "s", "torque_Nm": "N*m", "preload_N": "N",
-                                     "thread_torque_Nm": "N*m"}[c]} for c in cols},
+            "columns": {c: {"unit": UNITS[c]} for c in cols},
             "duration_s": float(round(t[-1], 6)), "n_impacts": n,
             "notes": f"impactsim benchmark case, seed {seed}"}
     if rig == "bolted_joint":
@@ -106,16 +107,21 @@ def _write_bundle(folder: Path, name: str, t: np.ndarray, sig: Mapping[str, np.n
 
 
 def record_bundles(params: Mapping[str, float], *, seed: int = 0, duration_scale: float = 1.0,
-                   simulator: FmuSimulator | None = None, bundles: list[str] | None = None
+                   simulator: FmuSimulator | None = None, bundles: list[str] | None = None,
+                   reaction: bool = False
                    ) -> tuple[dict[str, BundleRun], dict[str, tuple[np.ndarray, dict[str, np.ndarray]]]]:
     """The bundles of one case as the rig records them, unwritten: the runs (with the scatter
     phases drawn from `seed`) and per bundle the time and signals after the measurement chain,
-    a bolted record cut where the rig stops the tool. `bundles`: a subset of the standard five."""
+    a bolted record cut where the rig stops the tool. `bundles`: a subset of the standard five;
+    `reaction`: the rigs had a reaction-torque sensor at the grip (column reaction_torque_Nm)."""
     runs = _runs(seed, duration_scale)
     if bundles is not None:
         runs = {b: r for b, r in runs.items() if b in bundles}
     sim = simulator or FmuSimulator(runs)
     sims = {b: v for b, v in sim(params).items() if b in runs}
+    if not reaction:
+        sims = {b: (t, {k: y for k, y in sig.items() if k != "reaction_torque_Nm"})
+                for b, (t, sig) in sims.items()}
     out = {}
     for i, (name, (t, sig)) in enumerate(sims.items()):
         rig, _, fs, _ = LAYOUT[name]
@@ -136,10 +142,11 @@ def answer_path(case: Path) -> Path:
 
 def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, float] | None = None,
                   seed: int = 0, duration_scale: float = 1.0, simulator: FmuSimulator | None = None,
-                  bundles: list[str] | None = None) -> Path:
+                  bundles: list[str] | None = None, reaction: bool = False) -> Path:
     """Write the case folder `out` (atomically: built beside it, then renamed) and
     `<out>.answer.json` beside it. `effect=None` is the control. `bundles`: a subset of the
-    standard five (quick tests); the split keeps each bundle's standard role."""
+    standard five (quick tests); the split keeps each bundle's standard role. `reaction`: every
+    bundle carries the reaction torque on the holder (reaction_torque_Nm)."""
     out = Path(out)
     if effect is not None and effect not in EFFECTS:
         raise ValueError(f"unknown effect {effect!r}; expected one of {sorted(EFFECTS)} or None")
@@ -155,7 +162,7 @@ def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, flo
                  for k, (d, lo, hi) in e.parameters.items()}
         params = {e.flag: 1.0, **drawn, **(parameters or {})}
     runs, signals = record_bundles(params, seed=seed, duration_scale=duration_scale, simulator=simulator,
-                                   bundles=bundles)
+                                   bundles=bundles, reaction=reaction)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}."))
     counts = {}
@@ -183,9 +190,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--effect", default="none", help=f"none or one of {sorted(EFFECTS)}")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--duration-scale", type=float, default=1.0, help="shorter bundles for quick tests")
+    p.add_argument("--reaction", action="store_true",
+                   help="the rigs had a reaction-torque sensor at the grip: write reaction_torque_Nm")
     a = p.parse_args(argv)
     path = generate_case(a.out, None if a.effect == "none" else a.effect, seed=a.seed,
-                         duration_scale=a.duration_scale)
+                         duration_scale=a.duration_scale, reaction=a.reaction)
     print(f"wrote {path} (answer: {path.name}.answer.json beside it)")
     return 0
 

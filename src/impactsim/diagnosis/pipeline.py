@@ -15,7 +15,9 @@ from .peaks import as_peaks
 from .replicates import pooled
 from .segmentation import Segmentation, segment
 
-SIGNALS = ("torque_Nm", "preload_N", "thread_torque_Nm")
+SIGNALS = ("torque_Nm", "preload_N", "thread_torque_Nm", "reaction_torque_Nm")
+# measured only where the rig had the sensor: the simulated side has it only where the bundle does
+OPTIONAL_SIGNALS = ("reaction_torque_Nm",)
 
 
 def bundle_features(bundle: Bundle, *, seed: int = 0) -> tuple[Segmentation, Features]:
@@ -31,7 +33,9 @@ def simulated_features(t: np.ndarray, signals: Mapping[str, np.ndarray], meta: B
     """Simulated signals named like the bundle columns (torque_Nm, preload_N, thread_torque_Nm),
     passed through the measurement chain of the bundle `meta` (its rate and filter), then cut and
     measured with the same rules as the measured bundle."""
-    sig = {k: np.asarray(v, dtype=float) for k, v in signals.items() if k in SIGNALS}
+    declared = getattr(meta, "columns", None) or {}
+    sig = {k: np.asarray(v, dtype=float) for k, v in signals.items()
+           if k in SIGNALS and (k not in OPTIONAL_SIGNALS or k in declared)}
     ts, out = measurement_chain(t, sig, meta.sample_rate_hz,
                                 filter=meta.filter.model_dump() if meta.filter else None,
                                 noise=noise, seed=seed, noise_abs=noise_abs)

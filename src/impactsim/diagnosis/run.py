@@ -27,7 +27,7 @@ from .identifiability import check as check_identifiability
 from .inputs import read_inputs
 from .localisation import gap, localise
 from .peaks import peak_features
-from .pipeline import SIGNALS, bundle_features, simulated_bundle
+from .pipeline import OPTIONAL_SIGNALS, SIGNALS, bundle_features, simulated_bundle
 from .progress import FitProgress
 from .ranking import rank_candidates
 from .replicates import replicated
@@ -43,6 +43,17 @@ SimulatorFactory = Callable[[Case], Callable]
 # BundleCalibration); it must only use the case's calibrate bundles. The default of
 # `impactsim diagnose` is base_calibration.BaseCalibrator.
 Calibrator = Callable[[Case, Callable], object]
+
+
+def _simulated_meta(b: object) -> object:
+    """The meta the simulated side of bundle `b` is measured with: the bundle's, with every
+    optional signal its record holds declared (a reaction torque only where it was measured)."""
+    data = getattr(b, "data", None)
+    extra = [c for c in OPTIONAL_SIGNALS
+             if data is not None and c in data.columns and c not in b.meta.columns]
+    if not extra:
+        return b.meta
+    return b.meta.model_copy(update={"columns": {**b.meta.columns, **{c: None for c in extra}}})
 
 
 def noise_levels(case: Case) -> dict[str, dict[str, float]]:
@@ -104,7 +115,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                          skip_bad_bundles=skip_bad_bundles, progress=progress)
     case, measured = inputs.case, inputs.measured
     missing: list[str] = list(inputs.notes)
-    metas = {n: b.meta for n, b in case.bundles.items()}
+    metas = {n: _simulated_meta(b) for n, b in case.bundles.items()}
     noise = noise_levels(case)
     if inputs.reference is not None:
         base = _reference_base(inputs.reference, measured, missing)

@@ -30,9 +30,9 @@ PEAKS_RECORD_S = 1.0
 # bundle column -> FMU output. Bolted joint: the spec's torque is "at the socket / bolt head";
 # socket_tau is the torque the socket puts on the bolt head (measured_torque there is the head's
 # friction-side torque, a different quantity).
-RIG_OUTPUTS = {"hopkinson_bar": {"torque_Nm": "measured_torque"},
+RIG_OUTPUTS = {"hopkinson_bar": {"torque_Nm": "measured_torque", "reaction_torque_Nm": "reaction_torque"},
                "bolted_joint": {"torque_Nm": "socket_tau", "preload_N": "preload",
-                                "thread_torque_Nm": "thread_torque"}}
+                                "thread_torque_Nm": "thread_torque", "reaction_torque_Nm": "reaction_torque"}}
 
 
 def rtol_error(rtol: float) -> str | None:
