@@ -30,9 +30,10 @@ def bundle_features(bundle: Bundle, *, seed: int = 0) -> tuple[Segmentation, Fea
 def simulated_features(t: np.ndarray, signals: Mapping[str, np.ndarray], meta: BundleMeta | PeaksMeta, *,
                        noise: float | Mapping[str, float] = 0.0, seed: int = 0,
                        noise_abs: Mapping[str, float] | None = None) -> tuple[Segmentation, Features]:
-    """Simulated signals named like the bundle columns (torque_Nm, preload_N, thread_torque_Nm),
-    passed through the measurement chain of the bundle `meta` (its rate and filter), then cut and
-    measured with the same rules as the measured bundle."""
+    """Simulated signals named like the bundle columns (torque_Nm, preload_N, thread_torque_Nm, and
+    reaction_torque_Nm where the bundle declares it), passed through the measurement chain of the
+    bundle `meta` (its rate and filter), then cut and measured with the same rules as the
+    measured bundle."""
     declared = getattr(meta, "columns", None) or {}
     sig = {k: np.asarray(v, dtype=float) for k, v in signals.items()
            if k in SIGNALS and (k not in OPTIONAL_SIGNALS or k in declared)}
