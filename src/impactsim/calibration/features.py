@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from scipy import signal
 
-from ..measurement.chain import measurement_chain
 from ..pulses import MAIN_FRACTION, MAIN_QUANTILE, is_main
 
 # Features a target may name; value = the C&C² states that produce it (documentation and the
@@ -29,20 +29,27 @@ FEATURE_STATES: dict[str, tuple[str, ...]] = {
 
 @dataclass(frozen=True)
 class MeasurementChain:
-    """What the rig did to the torque (paper: causal 5th-order Bessel, 20 kHz, sampled at 50 kHz
-    on the bar), plus relative Gaussian noise: the project's one measurement chain
-    (`impactsim.measurement.chain`, the bundle spec's filter) with its parameters held."""
+    """What the rig did to the torque: causal Bessel low-pass (paper: 5th order, 20 kHz),
+    sampling at `sample_rate_hz` (50 kHz on the bar), relative Gaussian noise."""
     sample_rate_hz: float = 50e3
     cutoff_hz: float | None = 20e3
     order: int = 5
     noise_rel: float = 0.0
 
     def apply(self, t: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        filt = None if self.cutoff_hz is None else {"kind": "bessel", "order": self.order,
-                                                    "cutoff_hz": self.cutoff_hz}
-        ts, out = measurement_chain(t, {"torque": y}, self.sample_rate_hz, filter=filt, noise=self.noise_rel,
-                                    seed=int(rng.integers(2 ** 63)))
-        return ts, out["torque"]
+        t = np.asarray(t, float)
+        y = np.asarray(y, float)
+        fs_in = 1.0 / float(np.median(np.diff(t)))
+        if self.cutoff_hz is not None:
+            sos = signal.bessel(self.order, self.cutoff_hz, btype="low", output="sos", norm="phase",
+                                fs=fs_in)
+            y = signal.sosfilt(sos, y)
+        ts = np.arange(t[0], t[-1], 1.0 / self.sample_rate_hz)
+        ys = np.interp(ts, t, y)
+        if self.noise_rel > 0:
+            scale = self.noise_rel * max(float(np.max(np.abs(ys))), 1e-12)
+            ys = ys + rng.normal(0.0, scale, ys.size)
+        return ts, ys
 
 
 def main_impacts(pulses: pd.DataFrame, rel: float = MAIN_FRACTION,
