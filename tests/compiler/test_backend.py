@@ -129,6 +129,22 @@ def test_relations_become_event_indicators_with_frozen_modes() -> None:
     assert evaluate(ode, 0.0, [-2.0], [0.0], modes=[0.0])["f"] == 1.0
 
 
+def test_relations_in_a_branch_a_parameter_switches_off_raise_no_event() -> None:
+    """A relation that only a parameter-selected branch reads is held at +1 while that branch
+    cannot be taken (a switched-off effect locates no roots), and is the plain indicator when
+    it can; a relation read in several places is active where any of them is."""
+    ode = ode_for(LIB, "CompilerTests.GuardedEvents")
+    texts = [str(r.z) for r in ode.dae.relations.items]
+    assert texts == ["(x-b)", "(x-(2*b))"]  # `x > b` of f and g is one relation
+    for x in (0.05, 0.5):
+        off = evaluate(ode, 0.0, [x], [], modes=[1.0, 1.0])
+        on = evaluate(ode, 0.0, [x], [], modes=[1.0, 1.0], p={"gap": 1.0})
+        # x > b: f reads it with the gap, g always; x > 2 b: h reads it only without the gap
+        assert off["z0"] == pytest.approx(x - 0.1) and on["z0"] == pytest.approx(x - 0.1)
+        assert off["z1"] == pytest.approx(x - 0.2) and on["z1"] == 1.0
+        assert off["f"] == x and on["f"] == pytest.approx(x - 0.1)
+
+
 def test_derivative_of_parameter_switched_variable_is_finite_both_ways() -> None:
     ode = ode_for(LIB, "CompilerTests.ParameterSwitch")
     assert ode.states == ["phi_h"]  # the pivot of phi depends on use_h: phi stays algebraic

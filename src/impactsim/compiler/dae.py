@@ -189,6 +189,7 @@ def build_dae(flat: FlatModel) -> Dae:
         dae.equation_text.append(f"{_short(res)}")
     for r in relations.items:
         r.z = fold(r.z)
+        r.guard = None if r.guard is None else fold(r.guard)
     return dae
 
 

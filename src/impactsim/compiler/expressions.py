@@ -4,6 +4,10 @@ Every relation inside the condition of an if-expression (outside `noEvent`/`smoo
 event indicator `z` and a mode symbol `m`: the if-expression then reads `m`, which the runtime
 keeps constant between events, so the right-hand side the integrator sees is smooth and a
 switching point is located as a root of `z` instead of being stepped over.
+
+A relation inside a branch that a parameter condition selects (`if socket_backlash then ...`)
+carries that condition as its guard: while the branch cannot be taken, its indicator is held at
+a constant and raises no event (a switched-off effect costs the integrator nothing).
 """
 
 from __future__ import annotations
@@ -20,12 +24,14 @@ from .errors import CompilerError
 
 @dataclass
 class Relation:
-    """One event-generating relation: mode = z > 0 (kind 0) or z >= 0 (kind 1)."""
+    """One event-generating relation: mode = z > 0 (kind 0) or z >= 0 (kind 1). `guard` (a
+    parameter expression, None = always) is true where the relation's mode can matter."""
 
     z: ca.SX
     kind: int
     mode: ca.SX
     text: str
+    guard: ca.SX | None = None
 
 
 @dataclass
@@ -35,13 +41,17 @@ class Relations:
     items: list[Relation] = field(default_factory=list)
     _index: dict[tuple[str, int], int] = field(default_factory=dict)
 
-    def mode_for(self, z: ca.SX, kind: int, text: str) -> ca.SX:
+    def mode_for(self, z: ca.SX, kind: int, text: str, guard: ca.SX | None = None) -> ca.SX:
         key = (str(z), kind)
         if key not in self._index:
             self._index[key] = len(self.items)
             mode = ca.SX.sym(f"$m{len(self.items)}")
-            self.items.append(Relation(z=z, kind=kind, mode=mode, text=text))
-        return self.items[self._index[key]].mode
+            self.items.append(Relation(z=z, kind=kind, mode=mode, text=text, guard=guard))
+            return mode
+        r = self.items[self._index[key]]
+        # used in several places: active where any of them is
+        r.guard = None if r.guard is None or guard is None else ca.logic_or(r.guard, guard)
+        return r.mode
 
     @property
     def modes(self) -> list[ca.SX]:
@@ -99,6 +109,7 @@ class Translator:
         self.relations = relations
         self.is_continuous = is_continuous
         self.context = context
+        self.guard: ca.SX | None = None  # parameter condition of the branch being translated
 
     def __call__(self, node: Any, events: bool = True, in_condition: bool = False) -> ca.SX:
         if isinstance(node, ast.Primary):
@@ -129,11 +140,29 @@ class Translator:
         return self.symbols[name]
 
     def _if(self, node: ast.IfExpression, events: bool) -> ca.SX:
-        result = self(node.expressions[-1], events)
-        for cond, expr in reversed(list(zip(node.conditions, node.expressions[:-1]))):
-            c = self(cond, events, in_condition=True)
-            result = ca.if_else(c, self(expr, events), result)
+        conds = node.conditions
+        fixed = [self._parametric(c) for c in conds]
+        result = self._guarded(_branch_guard(fixed, len(conds)), node.expressions[-1], events)
+        for i in reversed(range(len(conds))):
+            c = self._guarded(_branch_guard(fixed, i, own=False), conds[i], events, True)
+            e = self._guarded(_branch_guard(fixed, i), node.expressions[i], events)
+            result = ca.if_else(c, e, result)
         return result
+
+    def _parametric(self, cond: Any) -> ca.SX | None:
+        """The condition when it depends on parameters only (it selects a branch for the whole
+        run), else None. Translated without events, so no relation is registered twice."""
+        c = self(cond, events=False, in_condition=True)
+        return None if self.is_continuous(c) else c
+
+    def _guarded(self, guard: ca.SX | None, node: Any, events: bool,
+                 in_condition: bool = False) -> ca.SX:
+        outer = self.guard
+        self.guard = _and(outer, guard)
+        try:
+            return self(node, events, in_condition)
+        finally:
+            self.guard = outer
 
     def _expr(self, node: ast.Expression, events: bool, in_condition: bool) -> ca.SX:
         op = node.operator
@@ -170,7 +199,7 @@ class Translator:
             return {">": a > b, ">=": a >= b, "<": a < b, "<=": a <= b}[op]
         kind, sign = _RELATIONS[op]
         z = diff if sign > 0 else -diff
-        return self.relations.mode_for(z, kind, f"{self.context}: {op}")
+        return self.relations.mode_for(z, kind, f"{self.context}: {op}", self.guard)
 
     def _call(self, name: str, args: list[Any], events: bool, in_condition: bool) -> ca.SX:
         if name in ("noEvent", "smooth"):
@@ -199,6 +228,25 @@ class Translator:
                 return ca.SX(0.0)
             return self.der_symbol(name)
         return self.chain_rule(self(arg, events=False))
+
+
+def _and(a: ca.SX | None, b: ca.SX | None) -> ca.SX | None:
+    if a is None or b is None:
+        return b if a is None else a
+    return ca.logic_and(a, b)
+
+
+def _branch_guard(fixed: list[ca.SX | None], i: int, own: bool = True) -> ca.SX | None:
+    """A necessary condition (parameters only) for branch i of an if-expression to be taken:
+    every earlier parameter condition false and, with `own`, its own true (i = len: the else
+    branch). Conditions that vary in time say nothing. None: no such condition."""
+    guard = None
+    for c in fixed[:i]:
+        if c is not None:
+            guard = _and(guard, ca.logic_not(c))
+    if own and i < len(fixed) and fixed[i] is not None:
+        guard = _and(guard, fixed[i])
+    return guard
 
 
 def _ref_name(node: ast.ComponentRef) -> str:

@@ -86,7 +86,9 @@ def to_ode(dae: Dae) -> Ode:
     all_expr.update({v.name: v.sym for v in dae.inputs})
     outputs = dae.outputs
     y = [value(all_expr[n]) for n in outputs]
-    z = [value(r.z) for r in dae.relations.items]
+    # a relation whose guard is false is held at +1: no event, mode fixed
+    z = [value(r.z if r.guard is None else ca.if_else(r.guard, r.z, 1.0))
+         for r in dae.relations.items]
     state_names = [st.names[j] for j in state_idx]
     locals_ = [n for n in dae.info if n not in set(state_names) | set(outputs)
                and n not in {v.name for v in dae.inputs}]

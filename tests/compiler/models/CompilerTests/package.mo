@@ -274,4 +274,17 @@ package CompilerTests "Small models exercising one compiler feature each"
     phi = if use_h then phi_h else 0;
     w = der(phi);
   end ParameterSwitch;
+  model GuardedEvents "Relations in branches that a parameter selects, and one outside them"
+    parameter Boolean gap = false "switch the clearance on";
+    parameter Real b = 0.1 "clearance";
+    Real x(start = 1, fixed = true) "twist";
+    Real f "torque";
+    Real g "the same relation outside the switch";
+    Real h "a relation in a condition after a parameter condition";
+  equation
+    der(x) = -f;
+    f = if gap then (if x > b then x - b else 0) else x;
+    g = if x > b then 1 else 2;
+    h = if gap then 0 elseif x > 2 * b then 1 else 2;
+  end GuardedEvents;
 end CompilerTests;
