@@ -3,7 +3,10 @@ one process: the 1 s medium-speed Hopkinson-bar test of Table 1 through the conf
 (hammer FMU + bar FMU, `load_system(joint="bar")`, the adaptive loop in C and in Python) and
 through `HammerOnBar.fmu` recorded every 4 us by `cs_recording` (how calibration and diagnosis
 run it), each at the FMUs' solver tolerance `solver.rtol` 1e-10 and 1e-8; best of three each.
-Peak mean and std of the main impacts (t > 0.1 s) beside the wall times.
+Peak mean and std of the main impacts (t > 0.1 s) beside the wall times. The 1 s run holds 35
+impacts, too few to compare statistics of a chaotic sequence (the std's own standard error is
+12 %), so a 5 s run of each (~190 impacts) gives them with their standard errors and the
+differences in units of their combined standard error.
 
 Writes benchmarks/results/engine.json (atomically)."""
 
@@ -27,10 +30,34 @@ OUT = REPO / "benchmarks" / "results" / "engine.json"
 REPEAT = 3
 
 
+STATS_S = 5.0
+
+
 def peaks(t: np.ndarray, y: np.ndarray) -> dict[str, float]:
     p = detect_pulses(t, y, t_min=0.1)
-    return {"impacts": len(p), "peak_mean_Nm": round(float(p.peak.mean()), 2),
-            "peak_std_Nm": round(float(p.peak.std(ddof=1)), 2)}
+    n, std = len(p), float(p.peak.std(ddof=1))
+    return {"impacts": n, "peak_mean_Nm": round(float(p.peak.mean()), 2),
+            "peak_std_Nm": round(std, 2), "se_mean_Nm": round(std / np.sqrt(n), 2),
+            "se_std_Nm": round(std / np.sqrt(2 * (n - 1)), 2)}
+
+
+def statistics(rtol: float) -> dict:
+    """Peak statistics of 5 s runs through the master and the monolithic FMU, compared."""
+    cs = load_system(joint="bar", overrides={"hammer.solver.rtol": rtol, "joint.solver.rtol": rtol})
+    res = run(cs.spec.model_copy(update={"stop_time": STATS_S}))
+    m = peaks(res.time, res[cs.signals["torque"]])
+    unpacked, md = extracted(FMUS / "HammerOnBar.fmu")
+    out = record_cs(unpacked, md, stop_time=STATS_S, output_interval=4e-6,
+                    outputs=["measured_torque"], start_values={"motor.n0_rpm": 12000.0,
+                                                               "solver.rtol": rtol})
+    r = peaks(out["time"], out["measured_torque"])
+    diff = {}
+    for key, se in (("peak_mean_Nm", "se_mean_Nm"), ("peak_std_Nm", "se_std_Nm")):
+        d = m[key] - r[key]
+        diff[key] = {"relative": round(d / r[key], 4),
+                     "in_standard_errors": round(d / float(np.hypot(m[se], r[se])), 2)}
+    return {"duration_s": STATS_S, "master_compiled": m, "monolithic_4us": r,
+            "master_minus_monolithic": diff}
 
 
 def master(rtol: float, compiled: bool) -> dict:
@@ -77,9 +104,11 @@ def main() -> int:
         print(f"rtol {rtol:g}: " + ", ".join(f"{k} {v['wall_time_s']:.2f} s ({v['peak_mean_Nm']} ± "
                                              f"{v['peak_std_Nm']} N.m)" for k, v in row.items()
                                              if isinstance(v, dict)), flush=True)
+    stats = statistics(1e-10)
+    print(f"{STATS_S:g} s at rtol 1e-10: {stats['master_minus_monolithic']}", flush=True)
     result = {"benchmark": "engine", "case": "1 s medium bar, Table 1 test", "cpus": os.cpu_count(),
               "python": sys.version.split()[0], "load_before_after": [load0[0], os.getloadavg()[0]],
-              "rows": rows}
+              "rows": rows, "statistics": stats}
     write_text(OUT, json.dumps(result, indent=2) + "\n")
     return 0
 

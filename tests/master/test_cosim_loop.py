@@ -43,6 +43,7 @@ def test_bar_run_is_bit_for_bit_the_python_loop() -> None:
     py, c = _both(spec)
     _assert_identical(py, c)
     assert py.rejected_steps > 10 and py[cs.signals["torque"]].max() > 100  # impacts, rollbacks
+    assert py.info["stability_caps"] > 0  # the stability guard took part
 
 
 def test_stop_condition_and_fmi3_are_bit_for_bit(tmp_path: Path) -> None:

@@ -15,6 +15,16 @@ Error estimates, either or both:
   (largest bond power seen so far). Costs no extra step.
 A step is accepted when the estimate is <= 1, else it is rolled back and retried smaller; this
 refines the step around impacts without knowing where they are.
+
+Stability guard (with the prediction estimate): an explicit coupling has a largest stable step,
+and an error controller that accepts errors below tolerance settles at it, where the coupled
+values carry an oscillation of period two macro steps (linear extrapolation amplifies that
+frequency threefold). Such an oscillation is never physics (the steps cannot resolve it), and
+each slave must integrate it, at its own much finer tolerance. It shows as a prediction error
+that changes sign from each accepted step to the next: after ALT_STEPS such errors in a row
+(each at least ALT_MIN of the tolerance) the step is capped at CAP_SHRINK times the step that
+showed it; the cap grows by CAP_RELAX per accepted step, so it follows the stability limit as
+the coupled dynamics change.
 """
 
 from __future__ import annotations
@@ -30,6 +40,11 @@ from .fixed_step import Progress, StepFn, bond_label, energy_residual
 from .flat_coupler import FlatCoupler
 from .result import Recorder
 from .spec import Settings
+
+ALT_STEPS = 3      # prediction errors of alternating sign in a row that mark the stability limit
+ALT_MIN = 0.05     # ... each at least this share of the tolerance (not round-off)
+CAP_SHRINK = 0.5   # the cap after a detection, times the step that showed it
+CAP_RELAX = 1.01   # the cap's growth per accepted step
 
 
 def _concat(y: dict[str, np.ndarray], names: list[str]) -> np.ndarray:
@@ -66,6 +81,35 @@ class _Trial:
     samples: list[tuple[float, np.ndarray]]
     de: np.ndarray
     end: Any
+    signed: np.ndarray | None = None  # prediction errors with their signs, in tolerances
+
+
+@dataclass
+class _StabilityCap:
+    """The stability guard's state (module docstring): the last accepted step's largest
+    prediction error (index and signed value), the run of sign changes, the cap."""
+
+    k: int = -1
+    e: float = 0.0
+    count: int = 0
+    cap: float = float("inf")
+    caps: int = 0
+
+    def limit(self, h: float, signed: np.ndarray, h_next: float, h_min: float) -> float:
+        """The next step after an accepted step of h proposing h_next."""
+        k = int(np.argmax(np.abs(signed)))
+        ek = float(signed[k])
+        alternating = (k == self.k and ek * self.e < 0.0 and abs(ek) >= ALT_MIN
+                       and abs(self.e) >= ALT_MIN)
+        self.count = self.count + 1 if alternating else 0
+        self.k, self.e = k, ek
+        if self.count >= ALT_STEPS - 1:
+            self.cap = CAP_SHRINK * h
+            self.count = 0
+            self.caps += 1
+        else:
+            self.cap = self.cap * CAP_RELAX
+        return max(h_min, min(h_next, self.cap))
 
 
 def _try_doubling(c: Coupler, h: float, step: StepFn, rec: Recorder, v: _Views, bonds: list,
@@ -95,13 +139,15 @@ def _try_single(c: Coupler, h: float, step: StepFn, v: _Views, bonds: list,
     de = np.zeros(len(bonds))
     if bonds:
         de += energy_residual(c, bonds, end, h)
-    err, fac = 0.0, 5.0
+    err, fac, signed = 0.0, 5.0, None
     if prediction:
         u_new = v.u_all()
         scale = st.atol + st.rtol * np.maximum(u_scale, np.abs(u_new))
-        err = float(np.max(np.abs(v.u_end(end) - u_new) / scale)) if u_new.size else 0.0
+        if u_new.size:
+            signed = (v.u_end(end) - u_new) / scale
+            err = float(np.max(np.abs(signed)))
         fac = 0.9 * max(err, 1e-10) ** (-1.0 / (1.0 + c.order))
-    return _Trial(err, fac, [], de, end)
+    return _Trial(err, fac, [], de, end, signed)
 
 
 def _with_energy(c: Coupler, t: _Trial, bonds: list, h: float, p_scale: float,
@@ -135,6 +181,7 @@ def run_adaptive(c: Coupler, rec: Recorder, t1: float, st: Settings, step: StepF
     sizes: list[float] = []
     errors: list[float] = []
     e_sum = np.zeros(len(st.power_bonds))
+    guard = _StabilityCap() if st.stability_guard else None
     bond_index = [st.power_bonds.index(b) for b in bonds]
     while not stop and c.t < t1 * (1 - 1e-14) - 1e-300:
         h = _next_step(t1 - c.t, h, st)
@@ -162,8 +209,11 @@ def run_adaptive(c: Coupler, rec: Recorder, t1: float, st: Settings, step: StepF
         sizes.append(h)
         errors.append(trial.err)
         progress.to(c.t)
-        h = max(st.h_min, h * min(2.0, max(0.2, trial.fac)))
+        h_next = max(st.h_min, h * min(2.0, max(0.2, trial.fac)))
+        h = (guard.limit(h, trial.signed, h_next, st.h_min)
+             if guard is not None and trial.signed is not None and np.isfinite(trial.err)
+             else h_next)
     return {"macro_steps": accepted, "rejected_steps": rejected, "step_sizes": np.array(sizes),
-            "error_estimates": np.array(errors),
+            "error_estimates": np.array(errors), "stability_caps": guard.caps if guard else 0,
             "energy_residual": {bond_label(b): float(e)
                                 for b, e in zip(st.power_bonds, e_sum, strict=True)}}

@@ -2,8 +2,9 @@
  * that Python crosses into it once per chunk of recorded rows instead of several times per
  * macro step. It covers the default system: Co-Simulation FMUs (FMI 2 or 3), Jacobi steps,
  * consistent exchange, linear input extrapolation through fmi2SetRealInputDerivatives, the
- * input-prediction error estimate (or none), rollback through FMU state get/set, recording of
- * every accepted communication point and a stop condition on a recorded signal.
+ * input-prediction error estimate (or none) with the stability guard, rollback through FMU state
+ * get/set, recording of every accepted communication point and a stop condition on a recorded
+ * signal.
  *
  * The Python loop is the specification: every operation is the same IEEE operation in the same
  * order (numpy's elementwise arithmetic, Python's max/min with their NaN behaviour), so the
@@ -59,6 +60,11 @@ typedef struct {
     long order;
     double t1, atol, rtol, h_min, h_max, h;
     long prediction;
+    /* the stability guard (adaptive._StabilityCap): on/off, its constants, its state */
+    long guard, alt_steps;
+    double alt_min, cap_shrink, cap_relax;
+    long g_k, g_count, g_caps;
+    double g_e, g_cap;
     /* recording: row k of `rows` at times[k]; column col_y[j] holds Y[idx_y[j]] */
     const long *col_y, *idx_y;
     long ny_rec, ncol;
@@ -227,19 +233,45 @@ static int record(ctx_t *c)
     }
 }
 
-/* the input-prediction estimate: max |U_end - U| / (atol + rtol max(u_scale, |U|)), NaN if any */
-static double prediction_error(const ctx_t *c)
+/* the input-prediction estimate: max |U_end - U| / (atol + rtol max(u_scale, |U|)), NaN if any;
+ * *kmax, *signed: where the largest is and its value with its sign (np.argmax: the first) */
+static double prediction_error(const ctx_t *c, long *kmax, double *signed_e)
 {
     double err = -INFINITY;
+    *kmax = -1;
+    *signed_e = 0.0;
     if (!c->nU) return 0.0;
     for (long k = 0; k < c->nU; k++) {
         double u = fabs(c->U[k]), sc = c->u_scale[k];
         double m = (isnan(sc) || isnan(u)) ? NAN : (sc >= u ? sc : u); /* np.maximum */
-        double e = fabs(c->U_end[k] - c->U[k]) / (c->atol + c->rtol * m);
+        double s = (c->U_end[k] - c->U[k]) / (c->atol + c->rtol * m);
+        double e = fabs(s);
         if (isnan(e)) return NAN; /* np.max propagates NaN */
-        if (e > err) err = e;
+        if (e > err) {
+            err = e;
+            *kmax = k;
+            *signed_e = s;
+        }
     }
     return err;
+}
+
+/* _StabilityCap.limit: the next step after an accepted step of h proposing h_next */
+static double stability_limit(ctx_t *c, double h, long k, double ek, double h_next)
+{
+    int alternating = k == c->g_k && ek * c->g_e < 0.0 && fabs(ek) >= c->alt_min &&
+                      fabs(c->g_e) >= c->alt_min;
+    c->g_count = alternating ? c->g_count + 1 : 0;
+    c->g_k = k;
+    c->g_e = ek;
+    if (c->g_count >= c->alt_steps - 1) {
+        c->g_cap = c->cap_shrink * h;
+        c->g_count = 0;
+        c->g_caps++;
+    } else {
+        c->g_cap = c->g_cap * c->cap_relax;
+    }
+    return py_max(c->h_min, py_min(h_next, c->g_cap));
 }
 
 /* run_adaptive until t1, the stop condition, a failure or a full row buffer.
@@ -255,9 +287,10 @@ int cosim_adaptive(ctx_t *c)
         long have_prev = c->have_prev;
         if (save(c)) return -1;
         if (step(c, h)) return -1;
-        double err = 0.0, fac = 5.0;
+        double err = 0.0, fac = 5.0, ek = 0.0;
+        long kmax = -1;
         if (c->prediction) {
-            err = prediction_error(c);
+            err = prediction_error(c, &kmax, &ek);
             fac = 0.9 * pow(py_max(err, 1e-10), -1.0 / (1.0 + (double)c->order));
         }
         if (!(err <= 1.0 || h <= c->h_min * (1 + 1e-9))) {
@@ -278,6 +311,8 @@ int cosim_adaptive(ctx_t *c)
         c->errors[c->n - 1] = err;
         c->accepted++;
         c->h = py_max(c->h_min, h * py_min(2.0, py_max(0.2, fac)));
+        if (c->guard && c->prediction && c->nU && isfinite(err))
+            c->h = stability_limit(c, h, kmax, ek, c->h);
     }
     return 0;
 }

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from .. import clib
+from .adaptive import ALT_MIN, ALT_STEPS, CAP_RELAX, CAP_SHRINK
 from .fixed_step import Progress
 from .flat_coupler import FlatCoupler
 from .result import Recorder
@@ -50,6 +51,10 @@ class _Ctx(ctypes.Structure):
                 ("order", ctypes.c_long),
                 *[(n, ctypes.c_double) for n in ("t1", "atol", "rtol", "h_min", "h_max", "h")],
                 ("prediction", ctypes.c_long),
+                ("guard", ctypes.c_long), ("alt_steps", ctypes.c_long),
+                *[(n, ctypes.c_double) for n in ("alt_min", "cap_shrink", "cap_relax")],
+                *[(n, ctypes.c_long) for n in ("g_k", "g_count", "g_caps")],
+                ("g_e", ctypes.c_double), ("g_cap", ctypes.c_double),
                 ("col_y", c_long_p), ("idx_y", c_long_p), ("ny_rec", ctypes.c_long), ("ncol", ctypes.c_long),
                 *[(n, c_double_p) for n in ("rows", "times", "sizes", "errors")],
                 ("capacity", ctypes.c_long), ("n", ctypes.c_long),
@@ -106,7 +111,9 @@ class _Setup:
                    t=c.t, t_prev=c.t_prev if c.t_prev is not None else 0.0,
                    have_prev=int(c.t_prev is not None), order=c.order, t1=t1, atol=st.atol,
                    rtol=st.rtol, h_min=st.h_min, h_max=st.h_max, h=min(st.step, st.h_max),
-                   prediction=1, ncol=self.ncol, capacity=CHUNK,
+                   prediction=1, guard=int(st.stability_guard), alt_steps=ALT_STEPS,
+                   alt_min=ALT_MIN, cap_shrink=CAP_SHRINK, cap_relax=CAP_RELAX, g_k=-1,
+                   g_count=0, g_caps=0, g_e=0.0, g_cap=float("inf"), ncol=self.ncol, capacity=CHUNK,
                    stop_col=rec.refs.index(stop.signal) if stop is not None else -1,
                    stop_op=_OPS[stop.op] if stop is not None else -1,
                    stop_value=stop.value if stop is not None else 0.0)
@@ -196,7 +203,7 @@ def run_adaptive_compiled(c: FlatCoupler, rec: Recorder, t1: float, st: Settings
         rec.stopped_at = rec.t[-1]
     return {"macro_steps": int(ctx.accepted), "rejected_steps": int(ctx.rejected),
             "step_sizes": np.concatenate(sizes), "error_estimates": np.concatenate(errors),
-            "energy_residual": {}}
+            "stability_caps": int(ctx.g_caps), "energy_residual": {}}
 
 
 def _failure(c: FlatCoupler, setup: _Setup, ctx: _Ctx) -> Exception:

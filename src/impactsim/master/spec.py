@@ -107,6 +107,8 @@ class Settings(BaseModel):
     h_min: float = Field(1e-8, gt=0)
     # shorter than an impact, so no step can hold the coupled inputs across a whole impact
     h_max: float = Field(5e-4, gt=0)
+    stability_guard: bool = Field(True, description="prediction estimate: cap the step where "
+                                  "the coupling itself oscillates (master/adaptive.py)")
     compiled: bool = Field(True, description="the adaptive loop of Co-Simulation FMUs in C where "
                            "it applies (master/cosim_loop.py; bit for bit the Python loop)")
     # local solvers (Model Exchange FMUs in co-simulation; strong coupling)
