@@ -14,6 +14,7 @@ import math
 import sys
 import time
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, get_args
@@ -345,21 +346,14 @@ def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result
         target = float(stop.value) if stop is not None else 25e3
         reached = np.flatnonzero(df[signals["preload"]].to_numpy() >= target)
         time_to = float(t[reached[0]]) if reached.size else None
-    certificate = _certificate(spec, result, signals["torque"], cert_method, t_hammer, progress)
-
-    series = pd.concat([df, labels.reset_index(drop=True)], axis=1)
-    rd.add(*runs.write_table(rd.path, "timeseries", series, csv))
-    rd.add(*runs.write_table(rd.path, "pulses", pulses, csv))
-    rd.add(*runs.write_table(rd.path, "cycles", cycles, csv))
-    if plots:
-        rd.add(plotting.plot_torque(rd.path / "torque_states.png", df, signals, labels,
-                                    pulses).name)
-        ratio = jaw_parameters(spec.fmus[hammer], spec.parameters.get(hammer, {}),
-                               names=("gear.ratio",)).get("gear.ratio")
-        rd.add(plotting.plot_hammer(rd.path / "hammer.png", df, signals, labels,
-                                    jaw_height=jaw["jaws.h"], gear_ratio=ratio).name)
-        if "preload" in signals:
-            rd.add(plotting.plot_joint(rd.path / "joint.png", df, signals, target, time_to).name)
+    # the certificate's re-run is C code that releases the GIL: it runs beside the tables and
+    # figures (the second core), which need only this run
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        pending = pool.submit(_certificate, spec, result, signals["torque"], cert_method,
+                              t_hammer, progress)
+        _write_tables_and_figures(rd, spec, signals, df, labels, pulses, cycles, jaw, hammer,
+                                  csv, plots, target, time_to)
+        certificate = pending.result()
     summary = RunSummary(
         run_id=rd.run_id, run_dir=rd.final, speed=speed, joint=joint,
         simulated_time=float(t[-1] - t[0]), stop_reason=str(result.info.get("stop_reason")),
@@ -390,3 +384,25 @@ def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result
         "wall_time": summary.wall_time,
     })
     return summary
+
+
+def _write_tables_and_figures(rd: runs.RunDir, spec: Any, signals: dict[str, str],
+                              df: pd.DataFrame, labels: pd.DataFrame, pulses: pd.DataFrame,
+                              cycles: pd.DataFrame, jaw: dict[str, float], hammer: str, csv: bool,
+                              plots: bool, target: float | None, time_to: float | None) -> None:
+    """The run's tables (Parquet, optionally CSV) and PNG figures into the run folder."""
+    from . import plots as plotting
+
+    series = pd.concat([df, labels.reset_index(drop=True)], axis=1)
+    rd.add(*runs.write_table(rd.path, "timeseries", series, csv))
+    rd.add(*runs.write_table(rd.path, "pulses", pulses, csv))
+    rd.add(*runs.write_table(rd.path, "cycles", cycles, csv))
+    if plots:
+        rd.add(plotting.plot_torque(rd.path / "torque_states.png", df, signals, labels,
+                                    pulses).name)
+        ratio = jaw_parameters(spec.fmus[hammer], spec.parameters.get(hammer, {}),
+                               names=("gear.ratio",)).get("gear.ratio")
+        rd.add(plotting.plot_hammer(rd.path / "hammer.png", df, signals, labels,
+                                    jaw_height=jaw["jaws.h"], gear_ratio=ratio).name)
+        if "preload" in signals:
+            rd.add(plotting.plot_joint(rd.path / "joint.png", df, signals, target, time_to).name)

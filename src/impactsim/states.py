@@ -52,7 +52,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.integrate import cumulative_trapezoid
 
 STATES = ("1", "2", "3a", "3b", "3c", "4", "5", "6a", "6b")
 IMPACTS = ("3a", "3b", "3c")
@@ -137,7 +136,9 @@ def _jaw_angle(t: np.ndarray, w: np.ndarray, onsets: Sequence[int], beta: float,
                theta0: float, phi_gap0: float) -> np.ndarray:
     """e from the integrated relative speed; the offset is reset at each impact onset, where the
     faces touch (e = 0), so integration errors do not accumulate over cycles."""
-    e = _wrap(theta0 + cumulative_trapezoid(w, t, initial=0.0) - phi_gap0, beta)
+    # the trapezoidal integral of w from t[0] (scipy's cumulative_trapezoid, operation by operation)
+    theta = np.concatenate(([0.0], np.cumsum(np.diff(t) * (w[1:] + w[:-1]) / 2.0)))
+    e = _wrap(theta0 + theta - phi_gap0, beta)
     bounds = [*onsets, len(t)]
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
         off = -(((e[a] + 0.5 * np.pi) % np.pi) - 0.5 * np.pi)  # nearest face: e[a] -> 0

@@ -4,13 +4,13 @@ sensitivities, identifiability, scatter Monte Carlo on Dask, checkpointing and v
     from impactsim.calibration import load_config, Runner, calibrate, table1_targets
 """
 
-from .config import CalibrationConfig, ConfigError, load_config
-from .engine import Engine, EngineError, FmuEngine
-from .execution import Evaluation, Runner, Task
-from .features import MeasurementChain
-from .reference import Target, bundle_targets, load_table1, table1_targets
-from .steps import CalibrationResult, calibrate, signature
+from ..lazy import exports
 
-__all__ = ["CalibrationConfig", "CalibrationResult", "ConfigError", "Engine", "EngineError", "Evaluation",
-           "FmuEngine", "MeasurementChain", "Runner", "Target", "Task", "bundle_targets", "calibrate",
-           "load_config", "load_table1", "signature", "table1_targets"]
+_WHERE = {"CalibrationConfig": "config", "ConfigError": "config", "load_config": "config",
+          "Engine": "engine", "EngineError": "engine", "FmuEngine": "engine",
+          "Evaluation": "execution", "Runner": "execution", "Task": "execution",
+          "MeasurementChain": "features", "Target": "reference", "bundle_targets": "reference",
+          "load_table1": "reference", "table1_targets": "reference",
+          "CalibrationResult": "steps", "calibrate": "steps", "signature": "steps"}
+__all__ = sorted(_WHERE)
+__getattr__ = exports(__name__, _WHERE)

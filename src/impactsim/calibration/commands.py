@@ -7,16 +7,19 @@ import json
 import sys
 from pathlib import Path
 
-from ..atomic import write_text
-from ..measurement import MeasurementError
 from ..paths import RESULTS
-from .config import ConfigError, load_config
-from .engine import EngineError
-from .execution import CheckpointError, Runner, _json_safe
-from .reference import PROTOCOLS, ReferenceError, bundle_targets, table1_targets
-from .steps import calibrate, signature
+from .protocols import PROTOCOLS
 
-ERRORS = (ConfigError, ReferenceError, CheckpointError, EngineError, KeyError, MeasurementError)
+
+def _errors() -> tuple[type[Exception], ...]:
+    """What a command reports as a located error (exit 2), imported with the command."""
+    from ..measurement import MeasurementError
+    from .config import ConfigError
+    from .engine import EngineError
+    from .execution import CheckpointError
+    from .reference import ReferenceError
+
+    return (ConfigError, ReferenceError, CheckpointError, EngineError, KeyError, MeasurementError)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -53,15 +56,22 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 
 def _guarded(fn):  # noqa: ANN001, ANN202
     def run(args: argparse.Namespace) -> int:
+        errors = _errors()
         try:
             return fn(args)
-        except ERRORS as e:
+        except errors as e:
             print(f"error: {e}", file=sys.stderr)
             return 2
     return run
 
 
 def _calibrate(args: argparse.Namespace) -> int:
+    from ..atomic import write_text
+    from .config import load_config
+    from .execution import Runner, _json_safe
+    from .reference import bundle_targets, table1_targets
+    from .steps import calibrate, signature
+
     cfg = load_config(args.config)
     if args.bundle:
         speed, targets = bundle_targets(args.bundle, t_min=cfg.engine.t_settle)
@@ -88,6 +98,7 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
+    from .config import load_config
     from .validate import table_text, validate
 
     cfg = load_config(args.config)

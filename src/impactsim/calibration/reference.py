@@ -24,9 +24,6 @@ from .features import main_impacts
 
 TABLE1 = CONFIGS / "table1.yaml"
 SPEEDS = ("slow", "medium", "fast")
-# how Table 1 validates a model: calibrated on medium only (the paper's protocol), and each level
-# predicted from a calibration on the other two
-PROTOCOLS = ("medium", "leave-one-out")
 
 
 class ReferenceError(ValueError):

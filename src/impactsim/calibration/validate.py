@@ -26,7 +26,8 @@ from .config import CalibrationConfig  # noqa: E402
 from .engine import FmuEngine  # noqa: E402
 from .execution import Runner, _json_safe  # noqa: E402
 from .features import main_impacts  # noqa: E402
-from .reference import PROTOCOLS, SPEEDS, Table1, load_table1, table1_targets  # noqa: E402
+from .protocols import PROTOCOLS  # noqa: E402
+from .reference import SPEEDS, Table1, load_table1, table1_targets  # noqa: E402
 from .scatter import DRAW, fmu_params_for_seed, monte_carlo  # noqa: E402
 from .steps import calibrate, calibrate_levels, signature  # noqa: E402
 

@@ -13,9 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import DOP853, RK23, RK45, OdeSolver
 
-METHODS: dict[str, type[OdeSolver]] = {"RK45": RK45, "DOP853": DOP853, "RK23": RK23}
+METHODS = ("RK45", "DOP853", "RK23")  # scipy.integrate steppers (imported where one is used)
 
 Rhs = Callable[[float, np.ndarray], np.ndarray]
 
@@ -58,7 +57,11 @@ def integrate(problem: Problem, t0: float, y0: np.ndarray, t1: float, *, method:
               rtol: float = 1e-8, atol: float | np.ndarray = 1e-10, max_step: float = np.inf,
               first_step: float | None = None, max_events: int = 10_000) -> Outcome:
     """Integrate from t0 to t1. The modes must be consistent with y0 at t0 (caller's job)."""
-    cls = METHODS[method]
+    import scipy.integrate  # only Model Exchange slaves and strong coupling integrate here
+
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
+    cls = getattr(scipy.integrate, method)
     t, y = t0, np.asarray(y0, dtype=float).copy()
     ind = problem.indicators
     sign_ref = ind(t, y) > 0 if ind is not None else None

@@ -1,11 +1,11 @@
 """Measured data: bundles and diagnosis cases (readers with precise errors), and the measurement
 chain that makes simulated signals look like measured ones (filter, sampling, noise)."""
 
-from .bundle import Bundle, BundleMeta, FilterSpec, read_bundle
-from .case import Case, read_case
-from .chain import bessel_group_delay, measurement_chain
-from .errors import MeasurementError
-from .peaks import PeaksBundle, read_peaks
+from ..lazy import exports
 
-__all__ = ["Bundle", "BundleMeta", "Case", "FilterSpec", "MeasurementError", "PeaksBundle",
-           "bessel_group_delay", "measurement_chain", "read_bundle", "read_case", "read_peaks"]
+_WHERE = {"Bundle": "bundle", "BundleMeta": "bundle", "FilterSpec": "bundle",
+          "read_bundle": "bundle", "Case": "case", "read_case": "case",
+          "bessel_group_delay": "chain", "measurement_chain": "chain",
+          "MeasurementError": "errors", "PeaksBundle": "peaks", "read_peaks": "peaks"}
+__all__ = sorted(_WHERE)
+__getattr__ = exports(__name__, _WHERE)
