@@ -35,7 +35,7 @@ def bar(tmp_path_factory: pytest.TempPathFactory):
         mp.setattr(master, "run", spy)
         summary = simulate("medium", "bar", out_dir=out, csv=True, progress=False,
                            overrides={"duration": 0.15}, quiet=True, build_missing=False)
-    return out, summary, results[0]  # the first run is the simulation, then the certificate's
+    return out, summary, results[0]  # the simulation (its local certificate included)
 
 
 def test_run_dir_reproduces_the_result(bar) -> None:
@@ -62,18 +62,23 @@ def test_metadata_and_summary(bar) -> None:
     assert meta["master"]["algorithm"] == "adaptive" and meta["master"]["settings"]["step"] > 0
     assert meta["master"]["macro_steps"] == result.macro_steps
     assert meta["stop_reason"] == "stop_time"
-    # the certificate covers the reported pulses (hammer phase), one certified peak per pulse
+    # the local certificate covers the reported pulses (hammer phase): one certified impact per
+    # pulse, whose window holds the pulse's peak; each impact's coupling error (rtol against
+    # rtol/10 from the same kept state) is far below the 0.5 % the summary reports against
     cert = meta["certificate"]
+    assert cert["method"].startswith("local")
     pulses = runs.read_table(summary.run_dir, "pulses")
     ts = runs.read_table(summary.run_dir, "timeseries")
     t_hammer = ts["time"][ts["phase"] == "hammer"].iloc[0]
-    reported = [p for p in cert["peaks"] if p["time"] >= t_hammer]
-    assert cert["n_peaks"] == len(reported) >= 3 and cert["unmatched"] == 0
+    reported = [p for p in cert["peaks"] if p["start"] >= t_hammer]
+    assert cert["n_peaks"] == len(reported) == len(pulses) >= 3
     assert cert["max_abs_error"] == pytest.approx(max(abs(p["error"]) for p in reported))
-    assert 0 < cert["max_rel_error"] < 0.2
-    by_time = {round(p["time"], 9): p["value"] for p in reported}
-    for tp, peak in zip(pulses["t_peak"], pulses["peak"], strict=True):
-        assert by_time[round(tp, 9)] == pytest.approx(peak)
+    for imp, tp, peak in zip(reported, pulses["t_peak"], pulses["peak"], strict=True):
+        assert imp["start"] < tp < imp["start"] + 1e-3
+        assert imp["run_peak"] == pytest.approx(peak, rel=1e-12)
+        assert imp["error"] == pytest.approx(imp["peak"] - imp["reference"], rel=1e-12)
+    assert 0 < cert["max_rel_error"] < 1e-3 and cert["holds_0.5%"]
+    assert cert["max_rel_replay_difference"] < 1e-3
     # the summary is computed from the written pulses: Table 1 medium is 192.2 +- 20.6 N.m
     assert summary.impacts == len(pulses) >= 3
     assert summary.peak_mean == pytest.approx(pulses["peak"].mean())

@@ -107,7 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--csv", action="store_true", help="also write the tables as CSV")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="FMU parameter (hammer.jaws.k=3e10) or duration=, algorithm=, "
-                   "certificate=doubling|reference; repeatable")
+                   "certificate=local|doubling|reference (local: each impact again from its kept "
+                   "state at rtol/10, the default); repeatable")
     p.add_argument("--resume", action="store_true",
                    help="reuse a complete earlier run of the same configuration and FMUs")
     p.add_argument("--no-progress", action="store_true")

@@ -31,6 +31,9 @@ JAW_ANGLE = "jaws.e"  # recorded so the classifier need not rebuild the jaw angl
 SIM_KEYS = ("duration", "algorithm", "certificate")  # --set keys that are not FMU parameters
 ALGORITHMS = get_args(Algorithm)
 PULSE_THRESHOLD, PULSE_MERGE_GAP = 20.0, 2e-3  # impactsim.pulses defaults, also for the certificate
+# local: each impact re-run from its kept state (default for adaptive runs); doubling: the whole
+# run again at rtol/10 (or half the step); reference: strong coupling of the same FMUs
+CERTIFICATES = ("local", "doubling", "reference")
 
 
 class SimulationFailed(RuntimeError):
@@ -95,9 +98,12 @@ class RunSummary:
         if self.state_means:
             lines.append("  mean state durations [ms]: " + ", ".join(
                 f"{s} {1e3 * v:.2f}" for s, v in self.state_means.items() if v > 0))
+        tail = (f"impacts, the run replayed within {_pct(c.get('max_rel_replay_difference'))}"
+                if "max_rel_replay_difference" in c else
+                f"reported peaks, {c.get('unmatched')} unmatched")
         lines.append(f"  certificate  {c.get('method')}: peak error max {_num(c.get('max_abs_error'))} "
                      f"N·m ({_pct(c.get('max_rel_error'))}, mean {_pct(c.get('mean_rel_error'))})"
-                     f" over {c.get('n_peaks')} reported peaks, {c.get('unmatched')} unmatched")
+                     f" over {c.get('n_peaks')} {tail}")
         return "\n".join(lines)
 
 
@@ -106,7 +112,7 @@ def _num(x: float | None) -> str:
 
 
 def _pct(x: float | None) -> str:
-    return "n/a" if x is None or not np.isfinite(x) else f"{100 * x:.2f} %"
+    return "n/a" if x is None or not np.isfinite(x) else f"{100 * x:.3g} %"
 
 
 def parse_sets(items: list[str]) -> dict[str, float | str]:
@@ -189,12 +195,37 @@ def _with_jaw_angle(spec: Any, signals: dict[str, str]) -> tuple[Any, dict[str, 
     return spec.model_copy(update={"outputs": outputs}), {**signals, "jaw_angle": ref}
 
 
+def _local_certificate(local: dict[str, Any], t_min: float) -> dict[str, Any]:
+    """The run's local certificate (master.certificate.certify_local), headline numbers for the
+    reported impacts (from the hammer phase on), the full list kept."""
+    rep = [i for i in local["impacts"] if i["start"] >= t_min]
+    rel = np.array([abs(i["error"]) / max(abs(i["reference"]), 1e-300) for i in rep])
+    replay = np.array([abs(i["peak"] - i["run_peak"]) / max(abs(i["run_peak"]), 1e-300)
+                       for i in rep])
+    out = {"signal": local["signal"], "method": local["method"], "n_peaks": len(rep),
+           "max_abs_error": max((abs(i["error"]) for i in rep), default=float("nan")),
+           "max_rel_error": float(rel.max()) if rel.size else float("nan"),
+           "mean_rel_error": float(rel.mean()) if rel.size else float("nan"),
+           "max_rel_replay_difference": float(replay.max()) if replay.size else float("nan"),
+           "reference_wall_time": local["wall_time"],
+           "all_peaks": {"n_peaks": local["n_impacts"], "max_abs_error": local["max_abs_error"],
+                         "max_rel_error": local["max_rel_error"]},
+           "peaks": local["impacts"]}
+    out["holds_0.5%"] = bool(rel.size and rel.max() <= 5e-3)
+    return out
+
+
 def _certificate(spec: Any, result: Any, signal: str, method: str, t_min: float,
                  progress: bool) -> dict[str, Any]:
     """certify() with the pulse rules (20 N.m, one peak per 2 ms); the headline numbers are for
-    the reported pulses (after the run-down), the full list is kept."""
+    the reported pulses (after the run-down), the full list is kept. `local`: the run's own
+    local certificate (no re-run here); a run that could not keep states (not adaptive over
+    Co-Simulation FMUs) falls back to the re-run at rtol/10."""
     from .master import certify
 
+    if method == "local" and "local_certificate" in result.info:
+        return _local_certificate(result.info["local_certificate"], t_min)
+    method = "doubling" if method == "local" else method
     if progress:  # the certificate's re-run has no progress bar of its own
         what = ("strong-coupling reference" if method == "reference" else
                 "re-run at rtol/10" if spec.algorithm == "adaptive" else "step-doubling re-run")
@@ -250,9 +281,9 @@ def _run_settings(sim: Mapping[str, Any], params: Mapping[str, Any]) -> dict[str
         raise ValueError(f"--set duration={d}: expected a finite positive number of seconds")
     if "algorithm" in sim and sim["algorithm"] not in ALGORITHMS:
         raise ValueError(f"algorithm={sim['algorithm']!r}: expected one of {list(ALGORITHMS)}")
-    if "certificate" in sim and sim["certificate"] not in ("doubling", "reference"):
-        raise ValueError(f"certificate={sim['certificate']!r}: expected 'doubling' or "
-                         "'reference'")
+    if "certificate" in sim and sim["certificate"] not in CERTIFICATES:
+        raise ValueError(f"certificate={sim['certificate']!r}: expected one of "
+                         f"{list(CERTIFICATES)}")
     bad = {k: v for k, v in params.items() if not isinstance(v, int | float)}
     if bad:
         raise ValueError(f"parameter value(s) {bad}: expected numbers (FMU parameters, e.g. "
@@ -272,11 +303,12 @@ def simulate(speed: str | None = None, joint: str | None = None, *, out_dir: Pat
     """Run SPEED x JOINT and write `out_dir/<run id>/`; either left None is the system file's
     (`system`, default configs/system.yaml: `speed:` and the `joint:` line under `fmus:`).
     `overrides`: FMU parameters ('hammer.jaws.k': 3e10) and the run keys 'duration' [s],
-    'algorithm' and 'certificate' ('doubling', default, or 'reference' = strong coupling).
+    'algorithm' and 'certificate' (CERTIFICATES; default 'local' for adaptive runs, else
+    'doubling').
     With `resume`, an earlier complete run of the same configuration and FMUs is returned
     instead of running again.
     Raises SimulationFailed (with the FMU, time and variable) if the co-simulation fails."""
-    from .master import CoSimulationError, run
+    from .master import CoSimulationError, LocalCheck, run
 
     wall0 = time.perf_counter()
     ov = dict(overrides or {})
@@ -293,7 +325,8 @@ def simulate(speed: str | None = None, joint: str | None = None, *, out_dir: Pat
     if upd:
         spec = spec.model_copy(update=upd)
     spec, signals = _with_jaw_angle(spec, dict(cfg.signals))
-    cert_method = str(sim.get("certificate", "doubling"))
+    cert_method = str(sim.get("certificate", "local" if spec.algorithm == "adaptive"
+                              else "doubling"))
     fmu_hashes = {inst: runs.sha256_file(Path(p)) for inst, p in spec.fmus.items()}
     chash = runs.config_hash({"spec": spec.model_dump(mode="json"), "certificate": cert_method},
                              fmu_hashes)
@@ -311,7 +344,9 @@ def simulate(speed: str | None = None, joint: str | None = None, *, out_dir: Pat
                "config": cfg.meta, "fmu_sha256": fmu_hashes}
     try:
         with runs.open_run(out_dir, run_id, context) as rd:
-            result = run(spec, progress=progress)
+            local = (LocalCheck(signals["torque"], threshold=PULSE_THRESHOLD)
+                     if cert_method == "local" else None)
+            result = run(spec, progress=progress, local=local)
             summary = _write(rd, cfg, spec, signals, result, cert_method, fmu_hashes, csv, plots,
                              speed, joint, wall0, progress)
     except CoSimulationError as e:
@@ -357,7 +392,9 @@ def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result
     summary = RunSummary(
         run_id=rd.run_id, run_dir=rd.final, speed=speed, joint=joint,
         simulated_time=float(t[-1] - t[0]), stop_reason=str(result.info.get("stop_reason")),
-        wall_time=time.perf_counter() - wall0, cosim_wall_time=result.wall_time,
+        wall_time=time.perf_counter() - wall0,
+        cosim_wall_time=result.wall_time - (result.info["local_certificate"]["wall_time"]
+                                             if "local_certificate" in result.info else 0.0),
         certificate_wall_time=float(certificate["reference_wall_time"]),
         time_to_target=time_to, target=target,
         certificate={k: v for k, v in certificate.items() if k != "peaks"}, **stats)

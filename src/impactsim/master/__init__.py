@@ -23,8 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from . import cosim_loop, flat_coupler
-from .adaptive import run_adaptive
-from .certificate import Certificate, certify
+from .adaptive import PulseTrigger, run_adaptive
+from .certificate import Certificate, LocalCheck, certify, certify_local
 from .connections import build_wiring
 from .coupling import Coupler
 from .errors import CoSimulationError
@@ -38,8 +38,8 @@ from .result import Recorder, Result
 from .spec import Connection, PowerBond, Settings, StopCondition, SystemSpec
 from .strong_coupling import StrongSystem, run_strong
 
-__all__ = ["Certificate", "CoSimulationError", "Connection", "PowerBond", "Result", "Settings",
-           "StopCondition", "SystemSpec", "certify", "run"]
+__all__ = ["Certificate", "CoSimulationError", "Connection", "LocalCheck", "PowerBond", "Result",
+           "Settings", "StopCondition", "SystemSpec", "certify", "run"]
 
 _STEPPERS = {"jacobi": jacobi_step, "gauss_seidel": gauss_seidel_step}
 
@@ -51,9 +51,61 @@ def _recorder(system: SystemSpec, fmus: dict[str, FmuBase]) -> Recorder:
                     vr_of=lambda inst, var: fmus[inst].vr(var), stop=system.stop_when)
 
 
-def run(system: SystemSpec, *, progress: bool = False) -> Result:
+def _flat_loop(fc: flat_coupler.FlatCoupler, st: Settings) -> Any:
+    """The adaptive loop over `fc`: in C where it covers the system, else in Python."""
+    compiled = cosim_loop.covers(fc, st)
+
+    def loop(rec: Recorder, t1: float, settings: Settings, bar: Progress, **kw: Any
+             ) -> dict[str, Any]:
+        if compiled:
+            return cosim_loop.run_adaptive_compiled(fc, rec, t1, settings, bar, **kw)
+        return run_adaptive(fc, rec, t1, settings, flat_coupler.flat_step, bar, **kw)
+    return loop
+
+
+def _adaptive_flat(system: SystemSpec, fmus: dict[str, Any], fc: flat_coupler.FlatCoupler,
+                   rec: Recorder, bar: Progress, local: LocalCheck | None, wall0: float
+                   ) -> dict[str, Any]:
+    """The adaptive run over a FlatCoupler, with the local certificate when asked for."""
+    st, t1 = system.settings, system.stop_time
+    loop = _flat_loop(fc, st)
+    if local is None:
+        return loop(rec, t1, st, bar)
+    if local.signal not in rec.refs:
+        raise CoSimulationError(None, None, f"local certificate: {local.signal!r} is not "
+                                f"recorded (outputs: {rec.refs})")
+    kept: list[tuple[float, Any, Any]] = []
+
+    def keep(t: float, u_scale: Any) -> None:
+        if local.max_impacts is None or len(kept) < local.max_impacts:
+            kept.append((t, fc.keep(), u_scale.copy()))
+
+    window = system.model_copy(update={"outputs": [local.signal], "stop_when": None})
+
+    def run_window(snap: Any, t_end: float, settings: Settings, u_scale: Any) -> Any:
+        fc.restore(snap)
+        wrec = _recorder(window, fmus)
+        loop(wrec, t_end, settings, Progress(False, snap.t, t_end, ""), u_scale0=u_scale)
+        t, sig = wrec.arrays()
+        return t, sig[local.signal]
+
+    try:
+        info = loop(rec, t1, st, bar, trigger=PulseTrigger(rec.refs.index(local.signal),
+                                                            local.threshold), on_pulse=keep)
+        t, sig = rec.arrays()
+        info["local_certificate"] = certify_local(local, kept, st, run_window, t,
+                                                  sig[local.signal], _time.perf_counter() - wall0)
+    finally:
+        for _, snap, _ in kept:
+            fc.release(snap)
+    return info
+
+
+def run(system: SystemSpec, *, progress: bool = False, local: LocalCheck | None = None) -> Result:
     """Simulate `system` from start_time to stop_time. Raises CoSimulationError if an FMU fails
-    (FMI error status, NaN/Inf), naming the FMU, the time and, where known, the variable."""
+    (FMI error status, NaN/Inf), naming the FMU, the time and, where known, the variable.
+    `local`: the local certificate of the impacts (adaptive runs; certificate.py), in
+    `info["local_certificate"]`."""
     st = system.settings
     wall0 = _time.perf_counter()
     t0, t1 = system.start_time, system.stop_time
@@ -80,10 +132,7 @@ def run(system: SystemSpec, *, progress: bool = False) -> Result:
             if system.algorithm == "adaptive" and flat:
                 fc = flat_coupler.FlatCoupler(coupler, st.base)
                 try:
-                    if cosim_loop.covers(fc, st):
-                        info = cosim_loop.run_adaptive_compiled(fc, rec, t1, st, bar)
-                    else:
-                        info = run_adaptive(fc, rec, t1, st, flat_coupler.flat_step, bar)
+                    info = _adaptive_flat(system, fmus, fc, rec, bar, local, wall0)
                 finally:
                     fc.free_states()
             elif system.algorithm == "adaptive":

@@ -167,14 +167,41 @@ def _next_step(remaining: float, h: float, st: Settings) -> float:
     return remaining if h >= remaining or remaining - h < 1e-3 * h else h
 
 
+class PulseTrigger:
+    """Fires once per pulse of a recorded signal: at the first accepted communication point
+    where it reaches `threshold`, re-armed once it has fallen below half of it."""
+
+    def __init__(self, column: int, threshold: float) -> None:
+        self.column, self.threshold, self.armed = column, threshold, True
+
+    def fires(self, value: float) -> bool:
+        if self.armed and value >= self.threshold:
+            self.armed = False
+            return True
+        if not self.armed and value < 0.5 * self.threshold:
+            self.armed = True
+        return False
+
+
+# called where a PulseTrigger fires: (time, the inputs' running magnitudes of the tolerance)
+OnPulse = Callable[[float, np.ndarray], None]
+
+
 def run_adaptive(c: Coupler, rec: Recorder, t1: float, st: Settings, step: StepFn,
-                 progress: Progress) -> dict[str, Any]:
+                 progress: Progress, u_scale0: np.ndarray | None = None,
+                 trigger: PulseTrigger | None = None,
+                 on_pulse: OnPulse | None = None) -> dict[str, Any]:
+    """The adaptive loop from the coupler's state to t1. `u_scale0`: the inputs' magnitudes so
+    far (a run continued from a snapshot), default their magnitudes now; `trigger`/`on_pulse`:
+    called after the accepted step where a pulse starts."""
     use_doubling = st.error_estimate in ("doubling", "both")
     bonds = st.power_bonds if st.error_estimate in ("energy", "both") else []
     if st.error_estimate == "energy" and not bonds:
         raise ValueError("error_estimate='energy' needs settings.power_bonds")
     v = _views(c)
     y_scale, u_scale, p_scale = np.abs(v.y_all()), np.abs(v.u_all()), 0.0
+    if u_scale0 is not None:
+        u_scale = u_scale0.copy()
     h = min(st.step, st.h_max)
     stop = rec.sample(c.t, c.y)
     accepted = rejected = 0
@@ -208,6 +235,8 @@ def run_adaptive(c: Coupler, rec: Recorder, t1: float, st: Settings, step: StepF
         accepted += 1
         sizes.append(h)
         errors.append(trial.err)
+        if trigger is not None and trigger.fires(float(rec.rows[-1][trigger.column])):
+            on_pulse(c.t, u_scale)
         progress.to(c.t)
         h_next = max(st.h_min, h * min(2.0, max(0.2, trial.fac)))
         h = (guard.limit(h, trial.signed, h_next, st.h_min)

@@ -24,11 +24,24 @@ API (for run metadata and summaries)::
 
 Peaks are the pulse maxima of `impactsim.pulses.detect_pulses` (same rules as everywhere in
 the project); each peak is paired with the reference peak nearest in time within `window`.
+
+The impacts are chaotic: two correct runs that differ by a rounding drift apart within a few
+impacts, so comparing whole runs peak by peak measures that drift, not the coupling. The local
+certificate (`run(system, local=LocalCheck(...))`, adaptive runs) measures what chaos leaves
+well defined: at the start of each pulse (its signal rising through `threshold`) the run keeps
+the state of every FMU and of the master; after the run each impact is simulated again from
+that state over `window`, once at the run's settings and once at rtol times `rtol_factor`, and
+the two peaks are compared. Their difference is the coupling error of that impact alone; the
+replay at the run's own settings is also compared with the run (a restart from a kept state
+reproduces it up to the step-size controller's history).
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -159,3 +172,62 @@ def certify(system: SystemSpec, result: Result, signal: str, method: str = "refe
     return Certificate(signal, label, len(peaks), float(errs.max()) if errs.size else np.nan,
                        float(rel.max()) if rel.size else np.nan, tuple(peaks), unmatched,
                        reference.wall_time, horizon)
+
+
+@dataclass(frozen=True)
+class LocalCheck:
+    """Which impacts the local certificate re-runs (see the module docstring)."""
+
+    signal: str  # recorded signal 'instance.variable' whose pulses are certified
+    threshold: float = 20.0  # a pulse starts where the signal rises through this
+    window: float = 1e-3  # each impact is simulated again over this long [s]
+    rtol_factor: float = 0.1  # the reference: the run's coupling tolerance times this
+    max_impacts: int | None = None  # keep the states of the first so many pulses (None: all)
+
+
+@dataclass(frozen=True)
+class LocalImpact:
+    start: float  # the pulse's start (where the state was kept)
+    peak: float  # the window simulated again at the run's settings
+    reference: float  # ... at rtol * rtol_factor
+    run_peak: float  # the run's own peak in the window
+
+    @property
+    def error(self) -> float:
+        return self.peak - self.reference
+
+
+# (coupler state kept at a pulse's start, window end, settings, u_scale) -> the window's signal
+WindowRun = Callable[[Any, float, Any, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def certify_local(check: LocalCheck, kept: list[tuple[float, Any, np.ndarray]],
+                  settings: Any, run_window: WindowRun, t: np.ndarray, y: np.ndarray,
+                  run_wall: float) -> dict[str, Any]:
+    """The local certificate from the states kept at the pulses' starts: (time, snapshot,
+    the tolerance's input magnitudes there). `t`, `y`: the run's recorded signal."""
+    wall0 = time.perf_counter()
+    fine = settings.model_copy(update={"rtol": settings.rtol * check.rtol_factor})
+    impacts = []
+    for t0, snap, u_scale in kept:
+        t1 = t0 + check.window
+        if t1 > t[-1]:  # a pulse the run stopped in: nothing of the run to compare with
+            continue
+        peak = float(np.max(run_window(snap, t1, settings, u_scale)[1]))
+        ref = float(np.max(run_window(snap, t1, fine, u_scale)[1]))
+        sel = (t >= t0) & (t <= t1)
+        impacts.append(LocalImpact(t0, peak, ref, float(np.max(y[sel])) if sel.any() else np.nan))
+    wall = time.perf_counter() - wall0
+    rel = np.array([abs(i.error) / max(abs(i.reference), 1e-300) for i in impacts])
+    replay = np.array([abs(i.peak - i.run_peak) / max(abs(i.run_peak), 1e-300)
+                       for i in impacts])
+    return {"method": f"local: each impact from its kept state over {check.window * 1e3:g} ms, "
+                      f"rtol against rtol*{check.rtol_factor:g}",
+            "signal": check.signal, "n_impacts": len(impacts),
+            "max_abs_error": max((abs(i.error) for i in impacts), default=float("nan")),
+            "max_rel_error": float(rel.max()) if rel.size else float("nan"),
+            "mean_rel_error": float(rel.mean()) if rel.size else float("nan"),
+            "max_rel_replay_difference": float(replay.max()) if replay.size else float("nan"),
+            "wall_time": wall, "run_wall_time": run_wall,
+            "impacts": [{"start": i.start, "peak": i.peak, "reference": i.reference,
+                         "error": i.error, "run_peak": i.run_peak} for i in impacts]}

@@ -65,6 +65,9 @@ typedef struct {
     double alt_min, cap_shrink, cap_relax;
     long g_k, g_count, g_caps;
     double g_e, g_cap;
+    /* adaptive.PulseTrigger on a recorded column (-1: none) */
+    long trig_col, trig_armed;
+    double trig_thr;
     /* recording: row k of `rows` at times[k]; column col_y[j] holds Y[idx_y[j]] */
     const long *col_y, *idx_y;
     long ny_rec, ncol;
@@ -274,8 +277,21 @@ static double stability_limit(ctx_t *c, double h, long k, double ek, double h_ne
     return py_max(c->h_min, py_min(h_next, c->g_cap));
 }
 
-/* run_adaptive until t1, the stop condition, a failure or a full row buffer.
- * Returns 0 finished, 1 buffer full (call again), -1 failure (fail_* set). */
+/* adaptive.PulseTrigger.fires on the row just recorded */
+static int pulse_starts(ctx_t *c)
+{
+    double v = c->rows[(c->n - 1) * c->ncol + c->trig_col];
+    if (c->trig_armed && v >= c->trig_thr) {
+        c->trig_armed = 0;
+        return 1;
+    }
+    if (!c->trig_armed && v < 0.5 * c->trig_thr) c->trig_armed = 1;
+    return 0;
+}
+
+/* run_adaptive until t1, the stop condition, a failure, a full row buffer or a pulse's start.
+ * Returns 0 finished, 1 buffer full (call again), 2 a pulse starts here (call again), -1
+ * failure (fail_* set). */
 int cosim_adaptive(ctx_t *c)
 {
     while (!c->stopped && c->t < c->t1 * (1 - 1e-14) - 1e-300) {
@@ -313,6 +329,7 @@ int cosim_adaptive(ctx_t *c)
         c->h = py_max(c->h_min, h * py_min(2.0, py_max(0.2, fac)));
         if (c->guard && c->prediction && c->nU && isfinite(err))
             c->h = stability_limit(c, h, kmax, ek, c->h);
+        if (c->trig_col >= 0 && pulse_starts(c)) return 2;
     }
     return 0;
 }

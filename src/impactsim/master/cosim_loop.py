@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from .. import clib
-from .adaptive import ALT_MIN, ALT_STEPS, CAP_RELAX, CAP_SHRINK
+from .adaptive import ALT_MIN, ALT_STEPS, CAP_RELAX, CAP_SHRINK, OnPulse, PulseTrigger
 from .fixed_step import Progress
 from .flat_coupler import FlatCoupler
 from .result import Recorder
@@ -55,6 +55,8 @@ class _Ctx(ctypes.Structure):
                 *[(n, ctypes.c_double) for n in ("alt_min", "cap_shrink", "cap_relax")],
                 *[(n, ctypes.c_long) for n in ("g_k", "g_count", "g_caps")],
                 ("g_e", ctypes.c_double), ("g_cap", ctypes.c_double),
+                ("trig_col", ctypes.c_long), ("trig_armed", ctypes.c_long),
+                ("trig_thr", ctypes.c_double),
                 ("col_y", c_long_p), ("idx_y", c_long_p), ("ny_rec", ctypes.c_long), ("ncol", ctypes.c_long),
                 *[(n, c_double_p) for n in ("rows", "times", "sizes", "errors")],
                 ("capacity", ctypes.c_long), ("n", ctypes.c_long),
@@ -93,7 +95,8 @@ def _arr(a: np.ndarray, ctype: Any) -> Any:
 class _Setup:
     """The C structures of one run and the numpy arrays they point into (kept alive here)."""
 
-    def __init__(self, c: FlatCoupler, rec: Recorder, t1: float, st: Settings) -> None:
+    def __init__(self, c: FlatCoupler, rec: Recorder, t1: float, st: Settings,
+                 u_scale0: np.ndarray | None, trigger: PulseTrigger | None) -> None:
         self.keep: list[Any] = []
         self.fm = list(c.steps)
         index = {f.name: j for j, f in enumerate(self.fm)}
@@ -102,7 +105,7 @@ class _Setup:
         y_rec = [(k, c.offs_o[inst] + i) for k, inst, i in rec._from_y]
         first = [(index[f.name], int(bool(s))) for f, s in c.first]
         late = [(index[f.name], int(bool(r))) for f, r in c.late]
-        self.u_scale = np.abs(c.U).copy()
+        self.u_scale = np.abs(c.U).copy() if u_scale0 is None else u_scale0.copy()
         self.snaps = [np.zeros_like(c.U), np.zeros_like(c.Y), np.zeros_like(c.U)]
         self.rows = np.empty((CHUNK, max(1, self.ncol)))
         self.times, self.sizes, self.errors = (np.empty(CHUNK) for _ in range(3))
@@ -113,7 +116,10 @@ class _Setup:
                    rtol=st.rtol, h_min=st.h_min, h_max=st.h_max, h=min(st.step, st.h_max),
                    prediction=1, guard=int(st.stability_guard), alt_steps=ALT_STEPS,
                    alt_min=ALT_MIN, cap_shrink=CAP_SHRINK, cap_relax=CAP_RELAX, g_k=-1,
-                   g_count=0, g_caps=0, g_e=0.0, g_cap=float("inf"), ncol=self.ncol, capacity=CHUNK,
+                   g_count=0, g_caps=0, g_e=0.0, g_cap=float("inf"),
+                   trig_col=trigger.column if trigger else -1,
+                   trig_armed=int(trigger.armed) if trigger else 0,
+                   trig_thr=trigger.threshold if trigger else 0.0, ncol=self.ncol, capacity=CHUNK,
                    stop_col=rec.refs.index(stop.signal) if stop is not None else -1,
                    stop_op=_OPS[stop.op] if stop is not None else -1,
                    stop_value=stop.value if stop is not None else 0.0)
@@ -171,11 +177,13 @@ class _Setup:
 
 
 def run_adaptive_compiled(c: FlatCoupler, rec: Recorder, t1: float, st: Settings,
-                          progress: Progress) -> dict[str, Any]:
-    """run_adaptive(c, rec, t1, st, flat_step, progress) with the loop in C."""
+                          progress: Progress, u_scale0: np.ndarray | None = None,
+                          trigger: PulseTrigger | None = None,
+                          on_pulse: OnPulse | None = None) -> dict[str, Any]:
+    """run_adaptive(c, rec, t1, st, flat_step, progress, ...) with the loop in C."""
     fn = _loop()
     stop = rec.sample(c.t, c.y)
-    setup = _Setup(c, rec, t1, st)
+    setup = _Setup(c, rec, t1, st, u_scale0, trigger)
     ctx = setup.ctx
     ctx.stopped = int(stop)
     sizes: list[np.ndarray] = []
@@ -193,6 +201,8 @@ def run_adaptive_compiled(c: FlatCoupler, rec: Recorder, t1: float, st: Settings
             progress.to(c.t)
             if rc < 0:
                 raise _failure(c, setup, ctx)
+            if rc == 2 and on_pulse is not None:
+                on_pulse(c.t, setup.u_scale)
             if rc == 0:
                 break
     finally:

@@ -331,6 +331,16 @@ class FlatCoupler:
     def discard(self, snap: FlatSnapshot) -> None:
         """Nothing to free: the state objects are reused by the next save."""
 
+    def keep(self) -> FlatSnapshot:
+        """A snapshot with FMU states of its own (not reused by `save`): free it with
+        `release`."""
+        return FlatSnapshot([f.slave.get_fmu_state() for f in self.steps], self.U.copy(),
+                            self.Y.copy(), self.U_prev.copy(), self.t, self.t_prev)
+
+    def release(self, snap: FlatSnapshot) -> None:
+        for f, st in zip(self.steps, snap.states, strict=True):
+            f.slave.free_fmu_state(st)
+
     def free_states(self) -> None:
         if not self._states:  # never saved (a fixed-step run, or the loop in C)
             return
