@@ -101,6 +101,9 @@ def diagnosis_config(parameters: Sequence[str] = DEFAULT_PARAMETERS, *, base: Ca
     raw["scatter_draws"] = {}
     raw["max_nfev"] = max_nfev
     raw["runs"] = {**raw["runs"], "duration": duration, "monte_carlo_runs": 1}
+    # the diagnosis simulates the combined FMUs (diagnosis/simulation.py): its base calibration
+    # runs the same ones
+    raw["engine"] = {**raw["engine"], "kind": "fmu"}
     return CalibrationConfig.model_validate(raw)
 
 

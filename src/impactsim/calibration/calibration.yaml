@@ -1,10 +1,13 @@
 # Default state-focused calibration (impactsim calibrate / validate). Every tuned quantity is a
-# named FMU parameter of HammerOnBar.fmu (set before initialisation) or a Monte-Carlo draw
+# named FMU parameter of the hammer or joint FMU (set before initialisation) or a Monte-Carlo draw
 # magnitude `draw:<FMU parameter>` (per-run log-normal draw, see scatter.py); add or remove
 # entries here, nothing is hard-wired in code.
 format: impactsim-calibration/1
 engine:
-  fmu: fmus/HammerOnBar.fmu          # relative to the repository root
+  kind: master                       # the configured system through the co-simulation master
+  system: null                       # its file (null: configs/system.yaml), as `impactsim simulate`
+  joint: bar                         # the Table 1 rig: a joint preset or any joint FMU's path
+  fmu: fmus/HammerOnBar.fmu          # kind: fmu runs this combined FMU instead (the reference)
   t_settle: 0.15                     # run-up to the hammer regime, excluded from the statistics
   output_interval: 2.0e-5            # 50 kHz, the paper's DAQ rate on the bar
   rtol: 1.0e-8

@@ -13,17 +13,23 @@ from .protocols import PROTOCOLS
 
 def _errors() -> tuple[type[Exception], ...]:
     """What a command reports as a located error (exit 2), imported with the command."""
+    from ..config.errors import ConfigError as SystemConfigError
     from ..measurement import MeasurementError
     from .config import ConfigError
     from .engine import EngineError
     from .execution import CheckpointError
     from .reference import ReferenceError
 
-    return (ConfigError, ReferenceError, CheckpointError, EngineError, KeyError, MeasurementError)
+    return (ConfigError, SystemConfigError, ReferenceError, CheckpointError, EngineError, KeyError,
+            MeasurementError)
 
 
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, help="calibration YAML (default: the package's calibration.yaml)")
+    p.add_argument("--system", type=Path, help="system file the engine runs (default: the calibration "
+                   "file's engine.system, else configs/system.yaml)")
+    p.add_argument("--joint", help="the rig: a joint preset (bar, ...) or any joint FMU's path "
+                   "(default: the calibration file's engine.joint, bar)")
     p.add_argument("--scheduler", default="local",
                    help="Dask scheduler address (tcp://host:port); default: a LocalCluster")
     p.add_argument("--workers", type=int, default=2, help="LocalCluster workers")
@@ -65,14 +71,25 @@ def _guarded(fn):  # noqa: ANN001, ANN202
     return run
 
 
+def _config(args: argparse.Namespace):  # noqa: ANN202 - a CalibrationConfig
+    """The calibration file with --system / --joint applied to its engine."""
+    from .config import load_config
+
+    cfg = load_config(args.config)
+    upd = {k: v for k, v in (("system", args.system), ("joint", args.joint)) if v is not None}
+    if upd:
+        cfg = cfg.model_copy(update={"engine": cfg.engine.model_copy(update={"kind": "master",
+                                                                            **upd})})
+    return cfg
+
+
 def _calibrate(args: argparse.Namespace) -> int:
     from ..atomic import write_text
-    from .config import load_config
     from .execution import Runner, _json_safe
     from .reference import bundle_targets, table1_targets
     from .steps import calibrate, signature
 
-    cfg = load_config(args.config)
+    cfg = _config(args)
     if args.bundle:
         speed, targets = bundle_targets(args.bundle, t_min=cfg.engine.t_settle)
     else:
@@ -86,7 +103,7 @@ def _calibrate(args: argparse.Namespace) -> int:
                 signature=signature(cfg, targets, speed), resume=args.resume) as runner:
         res = calibrate(cfg, targets, speed, runner)
     path = args.out / f"calibration_{speed}.json"
-    write_text(path, json.dumps(_json_safe(res.as_dict()), indent=2))
+    write_text(path, json.dumps(_json_safe({**res.as_dict(), "engine": cfg.engine_meta()}), indent=2))
     for s in res.steps:
         print(f"[{s.name}] fitted {s.fitted or '-'}; not determined by the data: {s.kept or '-'}"
               + (f" ({s.note})" if s.note else ""))
@@ -98,10 +115,9 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from .config import load_config
     from .validate import table_text, validate
 
-    cfg = load_config(args.config)
+    cfg = _config(args)
     if args.fresh:
         (args.out / "checkpoint.json").unlink(missing_ok=True)
     summary = validate(cfg, out=args.out, scheduler=args.scheduler, workers=args.workers,

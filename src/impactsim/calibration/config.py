@@ -10,7 +10,7 @@ from pydantic import BaseModel, Field
 from ..config.errors import ConfigError as SchemaError
 from ..config.schema import load_yaml_model
 from ..paths import REPO
-from .engine import FmuEngine
+from .engine import FmuEngine, MasterEngine
 from .problem import ParamSpec
 
 DEFAULT_CONFIG = Path(__file__).with_name("calibration.yaml")
@@ -21,7 +21,12 @@ class ConfigError(ValueError):
 
 
 class EngineConfig(BaseModel):
-    fmu: Path = Path("fmus/HammerOnBar.fmu")
+    # master: the configured system (hammer FMU + joint FMU) through the co-simulation master,
+    # as `impactsim simulate` runs it; fmu: one combined FMU (the strong-coupling reference)
+    kind: Literal["master", "fmu"] = "master"
+    system: Path | None = None  # master: the system file (default configs/system.yaml)
+    joint: str = "bar"  # master: a joint preset or the path of any joint FMU
+    fmu: Path = Path("fmus/HammerOnBar.fmu")  # fmu: the combined FMU
     t_settle: float = Field(0.15, ge=0)
     output_interval: float = Field(2e-5, gt=0)
     rtol: float | None = 1e-8
@@ -73,11 +78,34 @@ class CalibrationConfig(BaseModel):
     def uniform(self) -> dict[str, tuple[float, float]]:
         return {k: (d.low, d.high) for k, d in self.scatter_draws.items()}
 
-    def make_engine(self) -> FmuEngine:
-        fmu = self.engine.fmu if self.engine.fmu.is_absolute() else REPO / self.engine.fmu
-        return FmuEngine(fmu=fmu, t_settle=self.engine.t_settle, output_interval=self.engine.output_interval,
-                         rtol=self.engine.rtol, seed_parameter=self.engine.seed_parameter,
-                         fixed=dict(self.engine.fixed))
+    def make_engine(self) -> FmuEngine | MasterEngine:
+        e = self.engine
+        common = {"t_settle": e.t_settle, "output_interval": e.output_interval, "rtol": e.rtol,
+                  "seed_parameter": e.seed_parameter, "fixed": dict(e.fixed)}
+        if e.kind == "master":
+            return MasterEngine(system=e.system, joint=e.joint, **common)
+        return FmuEngine(fmu=e.fmu if e.fmu.is_absolute() else REPO / e.fmu, **common)
+
+    def engine_files(self) -> list[Path]:
+        """The files whose content makes the engine's results: the FMUs it runs (and, through
+        the master, the system and C&C² files)."""
+        e = self.engine
+        if e.kind == "fmu":
+            return [e.fmu if e.fmu.is_absolute() else REPO / e.fmu]
+        from ..config import load_system
+
+        cs = load_system(e.system, joint=e.joint)
+        files = [Path(cs.meta["system_file"]), *map(Path, cs.spec.fmus.values())]
+        return files + ([Path(cs.meta["cc2_file"])] if cs.meta["cc2_file"] else [])
+
+    def engine_meta(self) -> dict[str, object]:
+        """What ran, for a result's metadata: the engine's kind, rig and every file with its
+        SHA-256."""
+        from ..runs import sha256_file
+
+        e = self.engine
+        return {"kind": e.kind, "joint": e.joint if e.kind == "master" else None,
+                "files": {str(p): sha256_file(p) for p in self.engine_files()}}
 
 
 def load_config(path: Path | None = None) -> CalibrationConfig:

@@ -1,10 +1,12 @@
 """Simulation engine for calibration: one evaluation = one short run at one speed, reduced to
 the per-impact pulse table and a few state features.
 
-The engine is a small interface (`Engine`) so that the combined reference FMU and the
-co-simulation master can be swapped; `FmuEngine` runs one combined FMU (tool + rig, default
-`HammerOnBar.fmu`) through `cs_recording`, the default. Speeds of both: benchmarks/README.md
-("one engine").
+The engine is a small interface (`Engine`): `MasterEngine` (the default) runs the configured
+system, the hammer FMU and a joint FMU coupled by the co-simulation master exactly as
+`impactsim simulate` runs them (configs/system.yaml: C&C² values, speed levels, the joint preset
+or any joint FMU); `FmuEngine` runs one combined FMU (tool + rig, `HammerOnBar.fmu`) through
+`cs_recording`, the strong-coupling reference. Speeds of both: benchmarks/README.md ("one
+engine").
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import pandas as pd
 
 from ..config.presets import speed_levels
 from ..cs_recording import extracted, record_cs
+from ..master.spec import split_ref
 from ..paths import FMUS
 from ..pulses import detect_pulses
 from .features import MeasurementChain, main_impacts, state_features
@@ -96,13 +99,123 @@ class FmuEngine:
                  seed: int | None) -> tuple[pd.DataFrame, dict[str, float]]:
         """All pulses (column `main`: counted as an impact, see features.main_impacts) and the
         features of the run."""
-        outs = [self.torque_output] + [o for o in HAMMER_OUTPUTS if o != self.torque_output]
-        res = self.simulate(params, speed, duration, seed, outs)
-        t, tau = res["time"], res[self.torque_output]
-        if self.measurement is not None:
-            rng = np.random.default_rng(7919 if seed is None else seed + 7919)  # reproducible noise
-            t, tau = self.measurement.apply(t, tau, rng)
-        pulses = detect_pulses(t, tau, t_min=self.t_settle)
-        pulses["main"] = pulses.index.isin(main_impacts(pulses).index)
-        feats = state_features(res, pulses, self.t_settle)
-        return pulses, feats
+        return evaluate(self, params, speed, duration, seed)
+
+
+def evaluate(engine: Any, params: dict[str, float], speed: str, duration: float,
+             seed: int | None) -> tuple[pd.DataFrame, dict[str, float]]:
+    """An engine's run reduced to its pulses and features (the measurement chain applied to the
+    simulated torque first)."""
+    outs = [engine.torque_output] + [o for o in HAMMER_OUTPUTS if o != engine.torque_output]
+    res = engine.simulate(params, speed, duration, seed, outs)
+    t, tau = res["time"], res[engine.torque_output]
+    if engine.measurement is not None:
+        rng = np.random.default_rng(7919 if seed is None else seed + 7919)  # reproducible noise
+        t, tau = engine.measurement.apply(t, tau, rng)
+    pulses = detect_pulses(t, tau, t_min=engine.t_settle)
+    pulses["main"] = pulses.index.isin(main_impacts(pulses).index)
+    feats = state_features(res, pulses, engine.t_settle)
+    return pulses, feats
+
+
+@dataclass
+class MasterEngine:
+    """The configured system through the co-simulation master (module docstring).
+
+    Parameters and outputs keep the combined FMU's names (`socket.k`, `measured_torque`): each
+    goes to the instance whose FMU has it (the solver's to both); the run is recorded at every
+    macro step and interpolated onto the `output_interval` grid, which the pulses' macro steps
+    (a few microseconds) resolve far finer than the grid."""
+    system: Path | None = None  # default configs/system.yaml
+    joint: str = "bar"  # preset name or joint FMU path
+    t_settle: float = 0.15
+    output_interval: float = 2e-5
+    rtol: float | None = 1e-8
+    seed_parameter: str | None = None
+    torque_output: str = "measured_torque"
+    measurement: MeasurementChain | None = None
+    fixed: dict[str, float] = field(default_factory=dict)
+
+    def _configured(self, speed: str | None = None, overrides: dict[str, float] | None = None
+                    ) -> Any:
+        from ..config import ConfigError, load_system
+
+        try:
+            return load_system(self.system, speed=speed, joint=self.joint, overrides=overrides)
+        except ConfigError as e:
+            raise EngineError(str(e)) from None
+
+    def _owners(self) -> dict[str, list[str]]:
+        """Parameter name -> the instances whose FMU has it."""
+        cs = self._configured()
+        out: dict[str, list[str]] = {}
+        for inst, path in cs.spec.fmus.items():
+            for name in fmu_parameters(Path(path)):
+                out.setdefault(name, []).append(inst)
+        return out
+
+    def parameters(self) -> dict[str, float | bool]:
+        cs = self._configured()
+        out: dict[str, float | bool] = {}
+        for path in cs.spec.fmus.values():
+            out.update(fmu_parameters(Path(path)))
+        return out
+
+    def check(self, names: list[str]) -> None:
+        known = self._owners()
+        bad = [n for n in names if n not in known]
+        if bad:
+            raise EngineError(f"system {self.system or 'configs/system.yaml'} (joint {self.joint}): "
+                              f"no parameter(s) {bad} in its FMUs (see modelica/README.md)")
+
+    def _overrides(self, params: dict[str, float], seed: int | None) -> dict[str, float]:
+        values: dict[str, float] = {**self.fixed, **params}
+        if self.rtol is not None:
+            values["solver.rtol"] = self.rtol
+        if seed is not None and self.seed_parameter:
+            values[self.seed_parameter] = float(seed)
+        owners = self._owners()
+        missing = [n for n in values if n not in owners]
+        if missing:
+            raise EngineError(f"no FMU of the system has parameter(s) {missing}")
+        return {f"{inst}.{n}": float(v) for n, v in values.items() for inst in owners[n]}
+
+    def _ref(self, cs: Any, output: str) -> str:
+        """A combined-FMU output name as the system's 'instance.variable'."""
+        if output == "measured_torque":
+            return cs.signals["torque"]
+        for inst, path in cs.spec.fmus.items():
+            _, md = extracted(Path(path))
+            if any(v.name == output and v.causality == "output" for v in md.modelVariables):
+                return f"{inst}.{output}"
+        raise EngineError(f"no FMU of the system has output '{output}'")
+
+    def simulate(self, params: dict[str, float], speed: str, duration: float,
+                 seed: int | None, outputs: list[str]) -> dict[str, np.ndarray]:
+        from ..master import CoSimulationError, run
+
+        if speed not in speed_levels():
+            raise EngineError(f"unknown speed '{speed}', expected one of {list(speed_levels())}")
+        cs = self._configured(speed, self._overrides(params, seed))
+        refs = {o: self._ref(cs, o) for o in outputs}
+        spec = cs.spec.model_copy(update={"stop_time": cs.spec.start_time + duration,
+                                          "outputs": list(dict.fromkeys(refs.values())),
+                                          "stop_when": None})
+        try:
+            res = run(spec)
+        except CoSimulationError as e:
+            raise EngineError(f"system at speed={speed}, params={params}: {e}") from e
+        grid = spec.start_time + self.output_interval * np.arange(
+            int(np.floor(duration / self.output_interval * (1 + 1e-12))) + 1)
+        out = {"time": grid - spec.start_time}
+        for o, ref in refs.items():
+            y = res[ref]
+            if not np.all(np.isfinite(y)):
+                raise EngineError(f"system: non-finite '{split_ref(ref)[1]}' with params={params}")
+            out[o] = np.interp(grid, res.time, y)
+        return out
+
+    def evaluate(self, params: dict[str, float], speed: str, duration: float,
+                 seed: int | None) -> tuple[pd.DataFrame, dict[str, float]]:
+        """As FmuEngine.evaluate."""
+        return evaluate(self, params, speed, duration, seed)

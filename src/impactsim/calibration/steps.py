@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 
-from ..paths import REPO
 from .config import CalibrationConfig, StepConfig
 from .execution import Runner
 from .features import FEATURE_STATES
@@ -59,11 +58,12 @@ class CalibrationResult:
 
 def signature(cfg: CalibrationConfig, targets: list[Target], speed: str) -> str:
     """Identity of a calibration run for its checkpoint: configuration, targets, speed and the
-    FMU's content (a rebuilt FMU invalidates cached evaluations)."""
-    fmu = cfg.engine.fmu if cfg.engine.fmu.is_absolute() else REPO / cfg.engine.fmu
-    fmu_hash = hashlib.sha1(fmu.read_bytes()).hexdigest() if fmu.is_file() else "missing"
+    content of the engine's files (a rebuilt FMU or an edited system invalidates cached
+    evaluations)."""
+    hashes = [hashlib.sha1(f.read_bytes()).hexdigest() if f.is_file() else "missing"
+              for f in cfg.engine_files()]
     blob = json.dumps({"cfg": cfg.model_dump(mode="json"), "targets": [t.model_dump() for t in targets],
-                       "speed": speed, "fmu": fmu_hash}, sort_keys=True)
+                       "speed": speed, "fmu": hashes}, sort_keys=True)
     return hashlib.sha1(blob.encode()).hexdigest()
 
 

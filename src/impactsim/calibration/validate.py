@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 from ..atomic import save_figure, write_text  # noqa: E402
 from ..paths import FMUS, RESULTS  # noqa: E402
 from .config import CalibrationConfig  # noqa: E402
-from .engine import FmuEngine  # noqa: E402
+from .engine import FmuEngine, MasterEngine  # noqa: E402
 from .execution import Runner, _json_safe  # noqa: E402
 from .features import main_impacts  # noqa: E402
 from .protocols import PROTOCOLS  # noqa: E402
@@ -70,9 +70,16 @@ def plot_speed(speed: str, peaks: np.ndarray, cmp: dict[str, Any], path: Path) -
     save_figure(fig, path, dpi=110)
 
 
-def bolted_joint(values: dict[str, float], out: Path, duration: float = 0.8) -> dict[str, Any]:
-    """HammerOnBoltedJoint.fmu at medium with the calibrated tool parameters."""
-    eng = FmuEngine(fmu=FMUS / "HammerOnBoltedJoint.fmu", t_settle=0.0)
+def bolted_joint(values: dict[str, float], out: Path, duration: float = 0.8,
+                 cfg: CalibrationConfig | None = None) -> dict[str, Any]:
+    """The hammer on the bolted joint at medium with the calibrated tool parameters: the
+    configured system with the bolted preset through the master (the calibration engine's
+    system file), or HammerOnBoltedJoint.fmu with an `fmu` engine."""
+    eng: FmuEngine | MasterEngine
+    if cfg is not None and cfg.engine.kind == "master":
+        eng = MasterEngine(system=cfg.engine.system, joint="bolted", t_settle=0.0)
+    else:
+        eng = FmuEngine(fmu=FMUS / "HammerOnBoltedJoint.fmu", t_settle=0.0)
     known = eng.parameters()
     params = {k: v for k, v in fmu_params_for_seed(values, None).items() if k in known}
     res = eng.simulate(params, "medium", duration, None,
@@ -173,7 +180,7 @@ def validate(cfg: CalibrationConfig, *, out: Path = OUT, scheduler: str = "local
     targets = [t for s in SPEEDS for t in table1_targets(s, table)]
     engine = cfg.make_engine()
     sig = signature(cfg, targets, "+".join(protocols)) + f":{prediction_runs}"
-    summary: dict[str, Any] = {}
+    summary: dict[str, Any] = {"engine": cfg.engine_meta()}
     with Runner(engine, checkpoint=out / "checkpoint.json", scheduler=scheduler, workers=workers,
                 progress=progress, signature=sig, resume=resume) as runner:
         if "medium" in protocols:
@@ -182,7 +189,8 @@ def validate(cfg: CalibrationConfig, *, out: Path = OUT, scheduler: str = "local
             summary["leave_one_out"] = _leave_one_out(runner, cfg, table, out, prediction_runs)
     plot_levels(summary, table, out / "levels.png")
     if bolted and "values" in summary:
-        summary["bolted_joint"] = bolted_joint({**cfg.engine.fixed, **summary["values"]}, out)
+        summary["bolted_joint"] = bolted_joint({**cfg.engine.fixed, **summary["values"]}, out,
+                                               cfg=cfg)
     write_text(out / "summary.json", json.dumps(_json_safe(summary), indent=2))
     return summary
 

@@ -19,7 +19,15 @@ from .errors import ConfigError
 from .parameters import ParameterSet, apply_overrides, instance_info, ref_parts
 from .presets import DEFAULT_SYSTEM, JointChoice, joint_choice, resolve_path, speed_level
 from .schema import Cc2File, SystemFile, parse_doc
-from .validate import FmuInfo, check_causality, check_joint_interface, fmu_info, to_fmu_unit, variable
+from .validate import (
+    FmuInfo,
+    check_causality,
+    check_joint_interface,
+    fmu_info,
+    to_fmu_unit,
+    value_kind,
+    variable,
+)
 from .yamlio import KeyPath, YamlDoc, read_yaml
 
 try:  # the master adds StopCondition; without it a stop condition cannot be passed on
@@ -69,7 +77,7 @@ def _connection(doc: YamlDoc, key: KeyPath, text: str, infos: dict[str, FmuInfo]
         check_causality(v, inst, wanted, use, fail)
         ends.append(v)
     src, dst = ends
-    if src.type != dst.type:
+    if value_kind(src.type) != value_kind(dst.type):
         raise fail(f"{m.group(1)} is {src.type} but {m.group(2)} is {dst.type}")
     if src.unit and dst.unit:
         if not units.equivalent(src.unit, dst.unit):

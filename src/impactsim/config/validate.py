@@ -124,6 +124,15 @@ def to_fmu_unit(v: Variable, instance: str, value: float, unit: str | None,
     return out, rec
 
 
+# FMI 2's Real and FMI 3's floats are the one value type the master exchanges
+REAL_TYPES = ("Real", "Float64", "Float32")
+
+
+def value_kind(type_name: str) -> str:
+    """'real' for any floating-point type of FMI 2 or 3, else the type's own name."""
+    return "real" if type_name in REAL_TYPES else type_name
+
+
 def check_joint_interface(info: FmuInfo, instance: str, fail: Fail) -> None:
     """A joint FMU must offer the socket interface; lists what is missing or wrong."""
     problems = []
@@ -133,7 +142,7 @@ def check_joint_interface(info: FmuInfo, instance: str, fail: Fail) -> None:
             problems.append(f"missing {causality} {name!r}")
         elif v.causality != causality:
             problems.append(f"{name!r} is {v.causality!r}, must be {causality!r}")
-        elif v.type not in ("Real", "Float64"):
+        elif v.type not in REAL_TYPES:
             problems.append(f"{name!r} is {v.type}, must be Real")
     if problems:
         need = ", ".join(f"{n} ({c}, {JOINT_INTERFACE_UNITS[n]})" for n, c in JOINT_INTERFACE.items())
