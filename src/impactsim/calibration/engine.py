@@ -11,6 +11,7 @@ engine").
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -49,13 +50,11 @@ def fmu_parameters(fmu: Path) -> dict[str, float | bool]:
 
 
 @dataclass
-class FmuEngine:
-    """Co-Simulation of one combined FMU (tool + rig) through fmpy.
-
-    `seed_parameter`: FMU parameter that seeds the model's own per-cycle scatter draws (if the
-    FMU has one); `measurement`: the chain (filter, sampling, noise) the measured data went
-    through, applied to the simulated torque so both sides are detected alike."""
-    fmu: Path = FMUS / "HammerOnBar.fmu"
+class EngineBase(ABC):
+    """What every engine shares: the run-up excluded from the statistics, the output grid, the
+    FMUs' solver tolerance, the scatter seed's parameter, the torque output, the measurement
+    chain (filter, sampling, noise) the measured data went through, applied to the simulated
+    torque so both sides are detected alike, and parameters held fixed."""
     t_settle: float = 0.15
     output_interval: float = 2e-5
     rtol: float | None = 1e-8
@@ -63,6 +62,33 @@ class FmuEngine:
     torque_output: str = "measured_torque"
     measurement: MeasurementChain | None = None
     fixed: dict[str, float] = field(default_factory=dict)
+
+    @abstractmethod
+    def simulate(self, params: dict[str, float], speed: str, duration: float,
+                 seed: int | None, outputs: list[str]) -> dict[str, np.ndarray]:
+        """{"time": grid, output: values on it} of one run."""
+
+    def evaluate(self, params: dict[str, float], speed: str, duration: float,
+                 seed: int | None) -> tuple[pd.DataFrame, dict[str, float]]:
+        """All pulses (column `main`: counted as an impact, see features.main_impacts) and the
+        features of the run."""
+        outs = [self.torque_output] + [o for o in HAMMER_OUTPUTS if o != self.torque_output]
+        res = self.simulate(params, speed, duration, seed, outs)
+        t, tau = res["time"], res[self.torque_output]
+        if self.measurement is not None:
+            rng = np.random.default_rng(7919 if seed is None else seed + 7919)  # reproducible noise
+            t, tau = self.measurement.apply(t, tau, rng)
+        pulses = detect_pulses(t, tau, t_min=self.t_settle)
+        pulses["main"] = pulses.index.isin(main_impacts(pulses).index)
+        feats = state_features(res, pulses, self.t_settle)
+        return pulses, feats
+
+
+@dataclass
+class FmuEngine(EngineBase):
+    """Co-Simulation of one combined FMU (tool + rig) through fmpy; `seed_parameter`: the FMU
+    parameter that seeds the model's own per-cycle scatter draws (if it has one)."""
+    fmu: Path = FMUS / "HammerOnBar.fmu"
 
     def parameters(self) -> dict[str, float | bool]:
         return fmu_parameters(Path(self.fmu))
@@ -95,31 +121,9 @@ class FmuEngine:
                 raise EngineError(f"{Path(self.fmu).name}: non-finite '{name}' with params={params}")
         return res
 
-    def evaluate(self, params: dict[str, float], speed: str, duration: float,
-                 seed: int | None) -> tuple[pd.DataFrame, dict[str, float]]:
-        """All pulses (column `main`: counted as an impact, see features.main_impacts) and the
-        features of the run."""
-        return evaluate(self, params, speed, duration, seed)
-
-
-def evaluate(engine: Any, params: dict[str, float], speed: str, duration: float,
-             seed: int | None) -> tuple[pd.DataFrame, dict[str, float]]:
-    """An engine's run reduced to its pulses and features (the measurement chain applied to the
-    simulated torque first)."""
-    outs = [engine.torque_output] + [o for o in HAMMER_OUTPUTS if o != engine.torque_output]
-    res = engine.simulate(params, speed, duration, seed, outs)
-    t, tau = res["time"], res[engine.torque_output]
-    if engine.measurement is not None:
-        rng = np.random.default_rng(7919 if seed is None else seed + 7919)  # reproducible noise
-        t, tau = engine.measurement.apply(t, tau, rng)
-    pulses = detect_pulses(t, tau, t_min=engine.t_settle)
-    pulses["main"] = pulses.index.isin(main_impacts(pulses).index)
-    feats = state_features(res, pulses, engine.t_settle)
-    return pulses, feats
-
 
 @dataclass
-class MasterEngine:
+class MasterEngine(EngineBase):
     """The configured system through the co-simulation master (module docstring).
 
     Parameters and outputs keep the combined FMU's names (`socket.k`, `measured_torque`): each
@@ -128,13 +132,6 @@ class MasterEngine:
     (a few microseconds) resolve far finer than the grid."""
     system: Path | None = None  # default configs/system.yaml
     joint: str = "bar"  # preset name or joint FMU path
-    t_settle: float = 0.15
-    output_interval: float = 2e-5
-    rtol: float | None = 1e-8
-    seed_parameter: str | None = None
-    torque_output: str = "measured_torque"
-    measurement: MeasurementChain | None = None
-    fixed: dict[str, float] = field(default_factory=dict)
 
     def _configured(self, speed: str | None = None, overrides: dict[str, float] | None = None
                     ) -> Any:
@@ -214,8 +211,3 @@ class MasterEngine:
                 raise EngineError(f"system: non-finite '{split_ref(ref)[1]}' with params={params}")
             out[o] = np.interp(grid, res.time, y)
         return out
-
-    def evaluate(self, params: dict[str, float], speed: str, duration: float,
-                 seed: int | None) -> tuple[pd.DataFrame, dict[str, float]]:
-        """As FmuEngine.evaluate."""
-        return evaluate(self, params, speed, duration, seed)
