@@ -59,6 +59,13 @@ def test_stop_condition_and_fmi3_are_bit_for_bit(tmp_path: Path) -> None:
     py, c = _both(spec)
     _assert_identical(py, c)
     assert c.info["stop_reason"] == "condition" and c[cs.signals["preload"]][-1] >= 2000.0
+    # a stop 5 ms after the preload first reaches 2 kN: the first point past that, in both loops
+    later = spec.model_copy(update={"stop_when": spec.stop_when.model_copy(update={"after": 5e-3})})
+    py, c = _both(later)
+    _assert_identical(py, c)
+    preload = c[cs.signals["preload"]]
+    held = c.time[np.flatnonzero(preload >= 2000.0)[0]]
+    assert c.time[-1] >= held + 5e-3 > c.time[-2] and c.info["stopped_at"] == c.time[-1]
 
 
 def test_a_failing_fmu_is_named_with_its_call_and_time() -> None:

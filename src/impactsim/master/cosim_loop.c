@@ -75,6 +75,8 @@ typedef struct {
     long capacity, n;
     long stop_col, stop_op;        /* op: 0 >=, 1 >, 2 <=, 3 <, -1 none */
     double stop_value;
+    double stop_after, stop_held;  /* result.StopClock: the end `after` past the first hold */
+    long stop_held_set;
     long stopped;
     long accepted, rejected;
     /* a failure: which FMU, which call (FAIL_*), at what time and step */
@@ -228,12 +230,18 @@ static int record(ctx_t *c)
     c->n++;
     if (c->stop_op < 0) return 0;
     double x = row[c->stop_col], v = c->stop_value;
+    int holds;
     switch (c->stop_op) {
-    case 0: return x >= v;
-    case 1: return x > v;
-    case 2: return x <= v;
-    default: return x < v;
+    case 0: holds = x >= v; break;
+    case 1: holds = x > v; break;
+    case 2: holds = x <= v; break;
+    default: holds = x < v; break;
     }
+    if (!c->stop_held_set && holds) {
+        c->stop_held_set = 1;
+        c->stop_held = c->t;
+    }
+    return c->stop_held_set && c->t >= c->stop_held + c->stop_after;
 }
 
 /* the input-prediction estimate: max |U_end - U| / (atol + rtol max(u_scale, |U|)), NaN if any;

@@ -61,6 +61,8 @@ class _Ctx(ctypes.Structure):
                 *[(n, c_double_p) for n in ("rows", "times", "sizes", "errors")],
                 ("capacity", ctypes.c_long), ("n", ctypes.c_long),
                 ("stop_col", ctypes.c_long), ("stop_op", ctypes.c_long), ("stop_value", ctypes.c_double),
+                ("stop_after", ctypes.c_double), ("stop_held", ctypes.c_double),
+                ("stop_held_set", ctypes.c_long),
                 ("stopped", ctypes.c_long), ("accepted", ctypes.c_long), ("rejected", ctypes.c_long),
                 ("fail_slave", ctypes.c_long), ("fail_what", ctypes.c_long),
                 ("fail_t", ctypes.c_double), ("fail_h", ctypes.c_double)]
@@ -122,7 +124,10 @@ class _Setup:
                    trig_thr=trigger.threshold if trigger else 0.0, ncol=self.ncol, capacity=CHUNK,
                    stop_col=rec.refs.index(stop.signal) if stop is not None else -1,
                    stop_op=_OPS[stop.op] if stop is not None else -1,
-                   stop_value=stop.value if stop is not None else 0.0)
+                   stop_value=stop.value if stop is not None else 0.0,
+                   stop_after=stop.after if stop is not None else 0.0,
+                   stop_held=rec.clock.held_at if rec.clock.held_at is not None else 0.0,
+                   stop_held_set=int(rec.clock.held_at is not None))
         ctx.first, ctx.first_set = self._longs([j for j, _ in first], [s for _, s in first])
         ctx.late, ctx.late_reread = self._longs([j for j, _ in late], [r for _, r in late])
         ctx.nfirst, ctx.nlate = len(first), len(late)

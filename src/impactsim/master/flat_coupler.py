@@ -366,15 +366,15 @@ def run_flat_fixed(c: FlatCoupler, rec: Recorder, t1: float, h: float,
     stop = rec.stop
     stop_k = rec.refs.index(stop.signal) if stop is not None else -1
 
-    def record(k: int) -> bool:
+    def record(k: int, t: float) -> bool:
         row = rows[k]
         row[yk] = c.Y[yi]
         for inst, (ks, vrs) in reads:
             row[ks] = rec._read(inst, vrs)
-        return stop is not None and stop.holds(float(row[stop_k]))
+        return stop is not None and rec.clock.reached(t, float(row[stop_k]))
 
     done = 0
-    stopped = record(0)
+    stopped = record(0, t0)
     step = c.step if c.gs else c.jacobi_fixed
     # common case: every recorded signal is an exchanged output, so a row is a copy of Y
     whole_y = not reads and (stop is None or stop_k in set(yk.tolist()))
@@ -392,9 +392,9 @@ def run_flat_fixed(c: FlatCoupler, rec: Recorder, t1: float, h: float,
         done = k
         if whole_y:
             ybuf[k] = Y
-            stopped = stop is not None and stop.holds(float(Y[stop_i]))
+            stopped = stop is not None and rec.clock.reached(t_next, float(Y[stop_i]))
         else:
-            stopped = record(k)
+            stopped = record(k, t_next)
         if k & 255 == 0:
             progress.to(c.t)
     progress.to(c.t)

@@ -48,6 +48,22 @@ class Result:
         return pd.DataFrame({"time": self.time, **self.signals})
 
 
+class StopClock:
+    """Whether a run has reached its end by its stop condition: `after` seconds past the first
+    point where the condition holds (it need not hold any longer)."""
+
+    def __init__(self, stop: StopCondition | None) -> None:
+        self.stop = stop
+        self.held_at: float | None = None
+
+    def reached(self, t: float, value: float) -> bool:
+        if self.stop is None:
+            return False
+        if self.held_at is None and self.stop.holds(value):
+            self.held_at = t
+        return self.held_at is not None and t >= self.held_at + self.stop.after
+
+
 class Recorder:
     """Samples signals; outputs come from the exchanged (consistent) values, any other variable
     is read from the FMU. With a stop condition, `sample` returns True once it holds (the
@@ -58,6 +74,7 @@ class Recorder:
                  vr_of: Callable[[str, str], int], stop: StopCondition | None = None) -> None:
         self.refs = list(refs)
         self.stop = stop
+        self.clock = StopClock(stop)
         self.stopped_at: float | None = None
         if stop is not None and stop.signal not in self.refs:
             self.refs.append(stop.signal)
@@ -93,7 +110,7 @@ class Recorder:
     def append(self, t: float, row: np.ndarray) -> bool:
         self.t.append(t)
         self.rows.append(row)
-        if self.stop is not None and self.stop.holds(float(row[self._stop_k])):
+        if self.stop is not None and self.clock.reached(t, float(row[self._stop_k])):
             self.stopped_at = t
             return True
         return False

@@ -62,13 +62,15 @@ class PowerBond(BaseModel):
 
 class StopCondition(BaseModel):
     """End the run at the first communication point (strong coupling: output point) where
-    `signal op value` holds, e.g. StopCondition(signal="joint.preload", op=">=", value=25000.0).
+    `signal op value` holds, e.g. StopCondition(signal="joint.preload", op=">=", value=25000.0),
+    or at the first one `after` seconds past it (a rig that stops the tool a little later).
     The signal is recorded even if it is not among the outputs."""
 
     model_config = ConfigDict(frozen=True)
     signal: str
     op: Literal[">=", ">", "<=", "<"] = ">="
     value: float
+    after: float = Field(0.0, ge=0)
 
     @model_validator(mode="after")
     def _ref(self) -> StopCondition:
