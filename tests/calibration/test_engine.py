@@ -23,6 +23,9 @@ def _first_pulses(engine, params: dict[str, float]) -> np.ndarray:  # noqa: ANN0
 def test_the_co_simulated_system_gives_the_combined_fmu_s_first_impacts() -> None:
     ref = _first_pulses(FmuEngine(t_settle=0.0), {"socket.k": 20000.0, "barEnd.J": 8e-5})
     cos = _first_pulses(MasterEngine(t_settle=0.0), PARAMS)
+    # the combined FMU's name of the bar-end inertia reaches the joint FMU's J_drive
+    alias = _first_pulses(MasterEngine(t_settle=0.0), {"socket.k": 20000.0, "barEnd.J": 8e-5})
+    np.testing.assert_array_equal(alias, cos)
     default = _first_pulses(MasterEngine(t_settle=0.0), {})
     assert len(ref) >= 3 and len(cos) >= 3
     ref, cos = ref[:3], cos[:3]  # the fourth impact already follows the drift of the first three
@@ -32,8 +35,8 @@ def test_the_co_simulated_system_gives_the_combined_fmu_s_first_impacts() -> Non
 
 
 def test_a_parameter_no_fmu_has_is_named() -> None:
-    with pytest.raises(EngineError, match="barEnd.J"):
-        MasterEngine().simulate({"barEnd.J": 6e-5}, "medium", 0.01, None, ["measured_torque"])
+    with pytest.raises(EngineError, match="bar.nope"):
+        MasterEngine().simulate({"bar.nope": 6e-5}, "medium", 0.01, None, ["measured_torque"])
     with pytest.raises(EngineError, match="nope"):
         MasterEngine().check(["socket.k", "nope"])
 

@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import pytest
 
 from impactsim.diagnosis.base_calibration import BaseCalibrator
 from impactsim.diagnosis.generator import generate_case
-from impactsim.diagnosis.run import diagnose
+from impactsim.diagnosis.run import default_simulator, diagnose
 
 BUNDLES = ["hb_medium", "hb_fast", "hb_slow"]  # calibrate, diagnose, holdout of the standard split
 CANDIDATES = ["anvil_torsion_mode", "battery_sag", "socket_backlash"]
@@ -55,3 +56,30 @@ def test_control_gets_verdict_none(bench_case: Callable[[str], Path], tmp_path: 
     d = _diagnose(bench_case("none"), tmp_path / "out")
     assert d["verdict"] == "none", d["ranking"]
     assert len(d["ranking"]) == len(CANDIDATES)
+
+
+def test_diagnosis_through_a_swapped_joint_fmu(tmp_path: Path) -> None:
+    """`impactsim diagnose --engine master --system FILE`: the system file's bar preset is the
+    Hopkinson bar re-exported as FMI 3 (not a preset FMU); the calibrated base, the
+    localisation and a candidate fit run through it and the co-simulation master, and
+    diagnosis.json names that FMU with its SHA-256."""
+    import hashlib
+
+    from impactsim.paths import CONFIGS, FMUS
+
+    joint = FMUS / "HopkinsonBar_fmi3.fmu"
+    text = (CONFIGS / "system.yaml").read_text()
+    assert "fmu: fmus/HopkinsonBar.fmu" in text
+    (tmp_path / "cc2.yaml").write_text((CONFIGS / "cc2.yaml").read_text())
+    (tmp_path / "system.yaml").write_text(text.replace("fmu: fmus/HopkinsonBar.fmu", f"fmu: {joint}"))
+    case = generate_case(tmp_path / "case", "anvil_torsion_mode", seed=SEEDS["anvil_torsion_mode"],
+                         duration_scale=0.4, bundles=BUNDLES)
+    sim = partial(default_simulator, engine="master", system=tmp_path / "system.yaml")
+    o = diagnose(case, tmp_path / "out", simulator_factory=sim,
+                 calibrator=BaseCalibrator(workers=2, engine="master", system=tmp_path / "system.yaml"),
+                 effects=["anvil_torsion_mode"], max_evaluations=4, n_boot=100, progress=False,
+                 workers=2, stability=False)
+    d = json.loads(o.json_path.read_text())
+    assert d["engine"]["kind"] == "master"
+    assert d["engine"]["files"][str(joint)] == hashlib.sha256(joint.read_bytes()).hexdigest()
+    assert d["verdict"] == "anvil_torsion_mode", d["ranking"]

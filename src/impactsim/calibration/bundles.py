@@ -74,7 +74,8 @@ class BundleCalibration:
 
 
 def diagnosis_config(parameters: Sequence[str] = DEFAULT_PARAMETERS, *, base: CalibrationConfig | None = None,
-                     max_nfev: int = 3, duration: float = 0.45, refine: bool = False) -> CalibrationConfig:
+                     max_nfev: int = 3, duration: float = 0.45, refine: bool = False,
+                     engine: str = "fmu", system: Path | None = None) -> CalibrationConfig:
     """The package's calibration configuration reduced to a small, deterministic budget: the
     chosen parameters, no Monte-Carlo step (the diagnosis' base model runs without per-passage
     scatter, so peak_std is not a target it can meet), `max_nfev` least-squares evaluations."""
@@ -101,9 +102,9 @@ def diagnosis_config(parameters: Sequence[str] = DEFAULT_PARAMETERS, *, base: Ca
     raw["scatter_draws"] = {}
     raw["max_nfev"] = max_nfev
     raw["runs"] = {**raw["runs"], "duration": duration, "monte_carlo_runs": 1}
-    # the diagnosis simulates the combined FMUs (diagnosis/simulation.py): its base calibration
-    # runs the same ones
-    raw["engine"] = {**raw["engine"], "kind": "fmu"}
+    # the engine the diagnosis simulates with (diagnosis/simulation.py), on the bar: its base
+    # calibration fits a Hopkinson-bar bundle
+    raw["engine"] = {**raw["engine"], "kind": engine, "joint": "bar", "system": system}
     return CalibrationConfig.model_validate(raw)
 
 
@@ -135,20 +136,22 @@ def choose_bundle(bundles: Mapping[str, Path]) -> tuple[str | None, list[str]]:
 def calibrate_bundles(bundles: Mapping[str, Path], *, parameters: Sequence[str] = DEFAULT_PARAMETERS,
                       config: CalibrationConfig | None = None, max_nfev: int = 3, duration: float = 0.45,
                       scheduler: str = "threads", workers: int = 2, progress: bool = False,
-                      fmu: Path | None = None) -> BundleCalibration:
+                      fmu: Path | None = None, engine: str = "fmu", system: Path | None = None
+                      ) -> BundleCalibration:
     """Calibrate the base model on `bundles` (name -> bundle folder); nothing else is read."""
     name, notes = choose_bundle(bundles)
     if name is None:
         raise ReferenceError(f"no Hopkinson-bar bundle among {list(bundles)}: nothing to calibrate on")
-    cfg = diagnosis_config(parameters, base=config, max_nfev=max_nfev, duration=duration)
+    cfg = diagnosis_config(parameters, base=config, max_nfev=max_nfev, duration=duration,
+                           engine=engine, system=system)
     meta = _meta(bundles[name])
     speed, targets = bundle_targets(bundles[name], t_min=cfg.engine.t_settle)
     filt = meta.get("filter") or {}
     chain = MeasurementChain(sample_rate_hz=float(meta["sample_rate_hz"]),
                              cutoff_hz=filt.get("cutoff_hz"), order=int(filt.get("order", 5)))
-    engine = cfg.make_engine()
-    engine = dataclasses.replace(engine, fmu=fmu or engine.fmu, measurement=chain)
-    with Runner(engine, scheduler=scheduler, workers=workers, progress=progress) as runner:
+    eng = cfg.make_engine()
+    eng = dataclasses.replace(eng, measurement=chain, **({"fmu": fmu} if fmu else {}))
+    with Runner(eng, scheduler=scheduler, workers=workers, progress=progress) as runner:
         res = calibrate(cfg, targets, speed, runner)
         before = _features(cfg, targets, speed, runner, {n: cfg.parameters[n].start for n in parameters})
     fitted = [n for s in res.steps for n in s.fitted]

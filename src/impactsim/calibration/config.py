@@ -92,11 +92,7 @@ class CalibrationConfig(BaseModel):
         e = self.engine
         if e.kind == "fmu":
             return [e.fmu if e.fmu.is_absolute() else REPO / e.fmu]
-        from ..config import load_system
-
-        cs = load_system(e.system, joint=e.joint)
-        files = [Path(cs.meta["system_file"]), *map(Path, cs.spec.fmus.values())]
-        return files + ([Path(cs.meta["cc2_file"])] if cs.meta["cc2_file"] else [])
+        return MasterEngine(system=e.system, joint=e.joint).files()
 
     def engine_meta(self) -> dict[str, object]:
         """What ran, for a result's metadata: the engine's kind, rig and every file with its

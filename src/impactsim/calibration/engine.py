@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -20,12 +21,15 @@ import numpy as np
 import pandas as pd
 
 from ..config.presets import speed_levels
-from ..cs_recording import extracted, record_cs
+from ..cs_recording import StopAt, extracted, record_cs
 from ..master.spec import split_ref
 from ..paths import FMUS
 from ..pulses import detect_pulses
 from .features import MeasurementChain, main_impacts, state_features
 
+# the combined FMUs' names of parameters that the system's FMUs name otherwise: the rig's drive
+# inertia (bar end, bolt head) is the joint FMU's J_drive
+COMBINED_NAMES = {"barEnd.J": ("joint", "J_drive"), "boltHead.J": ("joint", "J_drive")}
 HAMMER_OUTPUTS = ["measured_torque", "motor_speed", "hammer_speed", "anvil_speed", "hammer_travel",
                   "engagement", "top_force", "spring_force"]
 
@@ -142,21 +146,33 @@ class MasterEngine(EngineBase):
         except ConfigError as e:
             raise EngineError(str(e)) from None
 
-    def _owners(self) -> dict[str, list[str]]:
-        """Parameter name -> the instances whose FMU has it."""
+    @cached_property
+    def _fmu_parameters(self) -> dict[str, dict[str, float | bool]]:
+        """Instance -> its FMU's parameters with their start values (read once per engine)."""
         cs = self._configured()
-        out: dict[str, list[str]] = {}
-        for inst, path in cs.spec.fmus.items():
-            for name in fmu_parameters(Path(path)):
-                out.setdefault(name, []).append(inst)
+        return {inst: fmu_parameters(Path(path)) for inst, path in cs.spec.fmus.items()}
+
+    def _owners(self) -> dict[str, list[tuple[str, str]]]:
+        """Parameter name (the combined FMU's) -> the (instance, name) that carry it."""
+        out: dict[str, list[tuple[str, str]]] = {}
+        for inst, names in self._fmu_parameters.items():
+            for name in names:
+                out.setdefault(name, []).append((inst, name))
+        for alias, (inst, name) in COMBINED_NAMES.items():
+            if name in self._fmu_parameters.get(inst, {}):
+                out[alias] = [(inst, name)]
         return out
 
     def parameters(self) -> dict[str, float | bool]:
+        """Every parameter by the combined FMU's name, with its start value."""
+        return {n: self._fmu_parameters[i][v] for n, ((i, v), *_) in self._owners().items()}
+
+    def files(self) -> list[Path]:
+        """The files whose content makes this engine's results: the system file, its FMUs and
+        its C&C² file."""
         cs = self._configured()
-        out: dict[str, float | bool] = {}
-        for path in cs.spec.fmus.values():
-            out.update(fmu_parameters(Path(path)))
-        return out
+        files = [Path(cs.meta["system_file"]), *map(Path, cs.spec.fmus.values())]
+        return files + ([Path(cs.meta["cc2_file"])] if cs.meta["cc2_file"] else [])
 
     def check(self, names: list[str]) -> None:
         known = self._owners()
@@ -175,7 +191,7 @@ class MasterEngine(EngineBase):
         missing = [n for n in values if n not in owners]
         if missing:
             raise EngineError(f"no FMU of the system has parameter(s) {missing}")
-        return {f"{inst}.{n}": float(v) for n, v in values.items() for inst in owners[n]}
+        return {f"{inst}.{name}": float(v) for n, v in values.items() for inst, name in owners[n]}
 
     def _ref(self, cs: Any, output: str) -> str:
         """A combined-FMU output name as the system's 'instance.variable'."""
@@ -188,22 +204,29 @@ class MasterEngine(EngineBase):
         raise EngineError(f"no FMU of the system has output '{output}'")
 
     def simulate(self, params: dict[str, float], speed: str, duration: float,
-                 seed: int | None, outputs: list[str]) -> dict[str, np.ndarray]:
-        from ..master import CoSimulationError, run
+                 seed: int | None, outputs: list[str], stop_at: StopAt | None = None
+                 ) -> dict[str, np.ndarray]:
+        """`stop_at`: end `margin_s` after output `name` first reaches `level` (the grid then
+        ends there), as cs_recording's."""
+        from ..master import CoSimulationError, StopCondition, run
 
         if speed not in speed_levels():
             raise EngineError(f"unknown speed '{speed}', expected one of {list(speed_levels())}")
         cs = self._configured(speed, self._overrides(params, seed))
         refs = {o: self._ref(cs, o) for o in outputs}
+        stop = None if stop_at is None else StopCondition(
+            signal=self._ref(cs, stop_at.name), op=">=", value=stop_at.level,
+            after=stop_at.margin_s)
         spec = cs.spec.model_copy(update={"stop_time": cs.spec.start_time + duration,
                                           "outputs": list(dict.fromkeys(refs.values())),
-                                          "stop_when": None})
+                                          "stop_when": stop})
         try:
             res = run(spec)
         except CoSimulationError as e:
             raise EngineError(f"system at speed={speed}, params={params}: {e}") from e
+        end = float(res.time[-1]) - spec.start_time  # the stop condition may end it early
         grid = spec.start_time + self.output_interval * np.arange(
-            int(np.floor(duration / self.output_interval * (1 + 1e-12))) + 1)
+            int(np.floor(end / self.output_interval * (1 + 1e-12))) + 1)
         out = {"time": grid - spec.start_time}
         for o, ref in refs.items():
             y = res[ref]

@@ -7,10 +7,11 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 from ..calibration.bundles import DEFAULT_PARAMETERS, BundleCalibration, calibrate_bundles
 from ..measurement.case import Case
-from .simulation import record_length
+from .simulation import DEFAULT_ENGINE, record_length
 
 
 @dataclass
@@ -22,6 +23,8 @@ class BaseCalibrator:
     duration: float = 0.45
     workers: int = 2
     progress: bool = False
+    engine: str = DEFAULT_ENGINE  # simulation.ENGINES: the one the diagnosis simulates with
+    system: Path | None = None  # engine "master": the system file
 
     def __call__(self, case: Case, simulate: Callable | None = None) -> BundleCalibration:
         names = list(case.calibrate)
@@ -33,4 +36,4 @@ class BaseCalibrator:
         duration = min([self.duration] + [record_length(case.bundles[n]) for n in usable])
         return calibrate_bundles({n: case.path / n for n in usable}, parameters=self.parameters,
                                  max_nfev=self.max_nfev, duration=duration, workers=self.workers,
-                                 progress=self.progress)
+                                 progress=self.progress, engine=self.engine, system=self.system)

@@ -10,7 +10,7 @@ from pathlib import Path
 from ..errors import InputErrors
 from ..runs import record_failure
 from .effects import EFFECTS
-from .simulation import RTOL, rtol_error
+from .simulation import DEFAULT_ENGINE, ENGINES, RTOL, rtol_error
 
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
@@ -34,6 +34,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rtol", type=float, default=RTOL,
                    help=f"relative tolerance of the FMUs' solver (default {RTOL:g}; `make bench-tolerance` "
                         "shows what a tighter one changes)")
+    p.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
+                   help="master: the configured system (configs/system.yaml, the rig's joint preset) "
+                        "through the co-simulation master, as `impactsim simulate`; fmu: the rig's "
+                        f"combined FMU (default {DEFAULT_ENGINE})")
+    p.add_argument("--system", type=Path, help="--engine master: the system file (default "
+                   "configs/system.yaml); its joint presets bar and bolted are the rigs, so a joint "
+                   "FMU of your own goes in there")
     p.add_argument("--boot", type=int, default=200, help="bootstrap replicates of the significance rule")
     p.add_argument("--no-stability", action="store_true",
                    help="skip the best candidate's holdout predicted again at its parameters changed by "
@@ -80,13 +87,14 @@ def _diagnose(args: argparse.Namespace) -> int:
         print(f"error: {bad}", file=sys.stderr)
         return 2
     factory = partial(default_simulator, jaw_scatter=args.jaw_scatter, replicates=args.replicates,
-                      rtol=args.rtol)
+                      rtol=args.rtol, engine=args.engine, system=args.system)
     try:
         o = diagnose(Path(args.case), Path(args.out),
                      reference=Path(args.reference) if args.reference else None, fit=not args.no_fit,
                      effects=effects, max_evaluations=args.max_evaluations,
                      calibrator=None if args.no_calibrate else BaseCalibrator(
-                         max_nfev=args.calibration_evaluations, progress=not args.no_progress),
+                         max_nfev=args.calibration_evaluations, progress=not args.no_progress,
+                         engine=args.engine, system=args.system),
                      n_boot=args.boot, progress=not args.no_progress, simulator_factory=factory,
                      resume=args.resume, stability=not args.no_stability,
                      skip_bad_bundles=args.skip_bad_bundles)

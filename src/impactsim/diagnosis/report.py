@@ -67,8 +67,10 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                    how_far: Mapping[str, Any] | None = None,
                    stability: Mapping[str, Any] | None = None,
                    left_out: Mapping[str, str] | None = None,
-                   identifiability: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, Any]:
-    """The `impact-diagnosis/1` document. Besides the spec's fields it carries
+                   identifiability: Mapping[str, Mapping[str, Any]] | None = None,
+                   engine: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The `impact-diagnosis/1` document. Besides the spec's fields it carries `engine` (what
+    simulated: its kind and every file it read with its SHA-256),
     `significance_rule`, `gap_definition`, `status` ("complete"/"partial") and `missing`
     (what could not be done), so a partial report says what is missing, `how_far`: the
     best candidate's gap before and after per feature and bundle set (how_far.py), and
@@ -99,6 +101,8 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
         "missing": list(missing),
         "left_out": dict(left_out or {}),
     }
+    if engine:
+        doc["engine"] = _plain(engine)
     if calibration:
         # beyond the spec: what the base calibration kept and how far it moved its targets
         doc["baseline"]["calibration"] = _plain(calibration)

@@ -43,7 +43,8 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
            base_params: Mapping[str, float] | None = None, calibrated_on: list[str] | None = None,
            calibration: Mapping | None = None, control: Mapping | None = None,
            stability: Mapping | None = None, left_out: Mapping[str, str] | None = None,
-           identifiability: Mapping[str, Mapping] | None = None) -> Outcome:
+           identifiability: Mapping[str, Mapping] | None = None,
+           engine: Mapping | None = None) -> Outcome:
     """Write `diagnosis.json` (validated), `report.html`, its figures and the CSV tables of
     what run.py found into `out_dir`; `simsegs` are the simulated segmentations the signal
     figure shows beside the measured ones `msegs`; `left_out`: the unreadable bundles the user
@@ -60,7 +61,8 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
                                                 min_fraction=MIN_FRACTION) + (
                                     f"; gaps before and reductions are relative to the control "
                                     f"{CONTROL} (the same base re-fit without an effect)" if control else ""),
-                                missing=missing, left_out=left_out, identifiability=identifiability)
+                                missing=missing, left_out=left_out, identifiability=identifiability,
+                                engine=engine)
     jpath = report.write_json(doc, out_dir / "diagnosis.json")
     # the summary first, in words; the method last, for whoever checks the numbers
     roles = {n: case.role(n) for n in case.bundles} if case is not None else {}

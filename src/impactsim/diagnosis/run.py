@@ -33,7 +33,15 @@ from .ranking import rank_candidates
 from .replicates import replicated
 from .results import Outcome, finish
 from .segmentation import Segmentation
-from .simulation import RIG_FMU, RTOL, BundleRun, FmuSimulator, SimulationError, fmu_defaults, record_length
+from .simulation import (
+    DEFAULT_ENGINE,
+    RTOL,
+    BundleRun,
+    FmuSimulator,
+    SimulationError,
+    fmu_defaults,
+    record_length,
+)
 from .stability import PERTURBATIONS, holds, verdict_stability
 from .stats import sigmas
 
@@ -77,17 +85,19 @@ def noise_levels(case: Case) -> dict[str, dict[str, float]]:
 
 
 def default_simulator(case: Case, *, jaw_scatter: float = 0.0, replicates: int = 1,
-                      seed: int = 0, rtol: float = RTOL) -> FmuSimulator:
+                      seed: int = 0, rtol: float = RTOL, engine: str = DEFAULT_ENGINE,
+                      system: Path | None = None) -> FmuSimulator:
     """One run per bundle of the bundle's duration, at the solver tolerance `rtol`. With
     `jaw_scatter` > 0 the jaw contact's per-passage scatter is on with that log-normal sigma, and
     every bar bundle is simulated `replicates` times with different phases and pooled
     (replicates.py); the phases, drawn from `seed`, are the same at every parameter value. A
     bolted bundle runs once: its record is one whole tightening, and its runs are the costlier
-    ones."""
+    ones. `engine` "master": the system of `system` (default configs/system.yaml), whose joint
+    presets are the rigs."""
     runs = {n: BundleRun(b.meta.rig, b.meta.speed, record_length(b)) for n, b in case.bundles.items()}
     if jaw_scatter > 0:
         runs = replicated(runs, {"hopkinson_bar": replicates}, jaw_scatter, seed)
-    return FmuSimulator(runs, rtol=rtol)
+    return FmuSimulator(runs, rtol=rtol, engine=engine, system=system)
 
 
 def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFactory | None = default_simulator,
@@ -146,7 +156,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                  missing, shown, gaps=gaps, cand_tables=d.tables, base_params=base.parameters,
                  calibrated_on=base.calibrated_on, calibration=base.calibration, control=d.control,
                  stability=d.stability, left_out=inputs.left_out,
-                 identifiability={n: i.as_dict() for n, i in d.identifiability.items()})
+                 identifiability={n: i.as_dict() for n, i in d.identifiability.items()},
+                 engine=_engine_meta(base.simulate))
     if base.ckpt is not None:  # the report holds everything now
         base.ckpt.remove()
     return out
@@ -255,10 +266,11 @@ def _calibrated_base(case: Case, simulate: Callable, calibrator: Calibrator | No
     return base
 
 
-def _refit(rigs: set[str], base_params: Mapping[str, float]) -> dict[str, tuple[float, float, float]]:
+def _refit(rigs: set[str], base_params: Mapping[str, float], engine: str
+           ) -> dict[str, tuple[float, float, float]]:
     defaults: dict[str, float] = {}
     for rig in rigs:
-        defaults.update(fmu_defaults(rig))
+        defaults.update(fmu_defaults(rig, engine=engine))
     return refit_space(rigs, base_params, defaults)
 
 
@@ -280,7 +292,8 @@ def _fit_and_rank(case: Case, measured: Mapping[str, Features], metas: Mapping, 
     names = [n for n in names if ident[n].identifiable]
     fits = CandidateFits(case, measured, metas, noise, base.features, base.parameters, sigma,
                          status.counting(base.simulate), base.ckpt, max_evaluations,
-                         _refit(rigs, base.parameters) if refit_base else {}, workers=workers,
+                         _refit(rigs, base.parameters, getattr(base.simulate, "engine", DEFAULT_ENGINE))
+                         if refit_base else {}, workers=workers,
                          progress=progress, status=status, missing=missing)
     fits.fit_control()
     # the costliest fits first, so that no worker idles at the end while one long fit runs
@@ -361,9 +374,17 @@ def _stability(name: str, fits: CandidateFits, cands: Mapping, params: Mapping, 
 
 def _fmus_of(simulate: object) -> list[Path]:
     """The FMU files a simulator runs (none known for other simulators than FmuSimulator)."""
-    if isinstance(simulate, FmuSimulator):
-        return [simulate.fmu_dir / RIG_FMU[r.rig] for r in simulate.runs.values()]
-    return []
+    return simulate.files() if isinstance(simulate, FmuSimulator) else []
+
+
+def _engine_meta(simulate: object) -> dict | None:
+    """What simulated the bundles, for diagnosis.json: the engine and its files' SHA-256."""
+    if not isinstance(simulate, FmuSimulator):
+        return None
+    from ..runs import sha256_file
+
+    return {"kind": simulate.engine,
+            "files": {str(f): sha256_file(f) for f in simulate.files() if f.is_file()}}
 
 
 def _describe(obj: object) -> str:
@@ -373,7 +394,7 @@ def _describe(obj: object) -> str:
         return "none"
     if dataclasses.is_dataclass(obj):
         fields = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)
-                  if f.name not in ("progress", "workers")}
+                  if f.name not in ("progress", "workers") and not f.name.startswith("_")}
         return f"{type(obj).__qualname__}({fields!r})"
     return f"{getattr(obj, '__module__', '')}.{getattr(obj, '__qualname__', type(obj).__qualname__)}"
 

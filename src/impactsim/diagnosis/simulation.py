@@ -1,8 +1,11 @@
-"""Simulated counterparts of measurement bundles: the project's combined FMUs (tool + rig) run
-through fmpy Co-Simulation, one run per bundle, returned as signals named like bundle columns.
+"""Simulated counterparts of measurement bundles, one run per bundle, returned as signals named
+like bundle columns: the project's combined FMUs (tool + rig) through fmpy Co-Simulation
+(`engine="fmu"`), or the configured system through the co-simulation master (`engine="master"`:
+the hammer FMU and the rig's joint preset of configs/system.yaml, as `impactsim simulate` runs
+them).
 
-This is the `simulate(params)` that `fit.fit_effect` and the diagnosis use; the calibration
-issue's engine can replace it (anything with the same call signature)."""
+This is the `simulate(params)` that `fit.fit_effect` and the diagnosis use (anything with the
+same call signature can replace it)."""
 
 from __future__ import annotations
 
@@ -23,7 +26,13 @@ from ..paths import FMUS
 # with tighter runs in units of the diagnosis' sigma (README)
 RTOL = 1e-8
 
+# what simulates a bundle: "master", the configured system through the co-simulation master
+# (as `impactsim simulate`), or "fmu", the rig's combined FMU (the strong-coupling reference)
+ENGINES = ("master", "fmu")
+DEFAULT_ENGINE = "fmu"
 RIG_FMU = {"hopkinson_bar": "HammerOnBar.fmu", "bolted_joint": "HammerOnBoltedJoint.fmu"}
+# rig -> the joint preset of the system configuration that is that rig
+RIG_JOINT = {"hopkinson_bar": "bar", "bolted_joint": "bolted"}
 # the simulated record of a peak-statistics bundle, which has no record of its own: about 30-40
 # main impacts at every power level after the run-up
 PEAKS_RECORD_S = 1.0
@@ -43,8 +52,18 @@ def rtol_error(rtol: float) -> str | None:
     return None
 
 
-def fmu_defaults(rig: str, fmu_dir: Path | None = None) -> dict[str, float]:
-    """Start values of the numeric parameters of a rig's FMU ({} if it is not built)."""
+def fmu_defaults(rig: str, fmu_dir: Path | None = None, engine: str = DEFAULT_ENGINE
+                 ) -> dict[str, float]:
+    """Start values of the numeric parameters of a rig's FMU (engine "master": of the system's
+    FMUs for that rig, by the combined FMU's names; {} if it is not built)."""
+    if engine == "master":
+        from ..calibration.engine import EngineError, MasterEngine
+
+        try:
+            values = MasterEngine(joint=RIG_JOINT[rig]).parameters()
+        except EngineError:
+            return {}
+        return {k: float(v) for k, v in values.items() if not isinstance(v, bool)}
     path = (fmu_dir or FMUS) / RIG_FMU[rig]
     if not path.is_file():
         return {}
@@ -85,6 +104,19 @@ class BundleRun:
     replicates: tuple[Mapping[str, float], ...] = ()
 
 
+def _start(run: BundleRun, names: frozenset[str] | set[str], params: Mapping[str, float],
+           extra: Mapping[str, float] | None) -> dict[str, float | bool]:
+    """The rig's parameter values of one run, only those its FMUs have (`names`)."""
+    start = {**run.fixed, **(extra or {})}
+    # a parameter the rig's FMU does not have (bolt.* on the bar) cannot act there: drop it
+    start.update({k: v for k, v in params.items() if k in names})
+    # "rig:name" sets a parameter on that rig's runs only (a base re-fit of the bolted rig's
+    # structure must not move the bar runs that share the tool's parameter names)
+    start.update({k.split(":", 1)[1]: v for k, v in params.items()
+                  if k.startswith(run.rig + ":") and k.split(":", 1)[1] in names})
+    return {k: (bool(v) if k.split(".")[-1] in _FLAGS else v) for k, v in start.items() if k in names}
+
+
 @dataclass
 class FmuSimulator:
     runs: dict[str, BundleRun]
@@ -92,38 +124,78 @@ class FmuSimulator:
     output_interval: float = 4e-6
     rtol: float = RTOL
     workers: int = 2
+    engine: str = DEFAULT_ENGINE  # ENGINES
+    system: Path | None = None  # engine "master": the system file (default configs/system.yaml)
+    _engines: dict = field(default_factory=dict, init=False, repr=False)  # rig -> MasterEngine
 
     def run_one(self, bundle: str, params: Mapping[str, float], extra: Mapping[str, float] | None = None
                 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        run = self.runs[bundle]
+        outs = RIG_OUTPUTS[run.rig]
+        stop = None
+        if run.stop_preload_N is not None and "preload_N" in outs:
+            stop = StopAt(outs["preload_N"], run.stop_preload_N, run.stop_margin_s)
+        if self.engine == "master":
+            label, (time, res) = f"the system ({RIG_JOINT[run.rig]})", self._system_run(
+                bundle, params, extra, list(outs.values()), stop)
+        else:
+            label, (time, res) = RIG_FMU[run.rig], self._fmu_run(bundle, params, extra,
+                                                                 list(outs.values()), stop)
+        sig = {col: np.asarray(res[o], dtype=float) for col, o in outs.items()}
+        for col, y in sig.items():
+            if not np.all(np.isfinite(y)):
+                raise SimulationError(f"{label} for bundle {bundle}: non-finite {col} "
+                                      f"with {dict(params)}")
+        return np.asarray(time, dtype=float), sig
+
+    def _fmu_run(self, bundle: str, params: Mapping[str, float], extra: Mapping[str, float] | None,
+                 outputs: list[str], stop: StopAt | None) -> tuple[np.ndarray, dict]:
         run = self.runs[bundle]
         path = self.fmu_dir / RIG_FMU[run.rig]
         if not path.is_file():
             raise SimulationError(f"{path}: FMU missing (run `make fmus`)")
         unpacked, md, names = _fmu(str(path))
-        start = {"motor.n0_rpm": speed_levels()[run.speed], "solver.rtol": self.rtol, **run.fixed,
-                 **(extra or {})}
-        # a parameter the rig's FMU does not have (bolt.* on the bar) cannot act there: drop it
-        start.update({k: v for k, v in params.items() if k in names})
-        # "rig:name" sets a parameter on that rig's runs only (a base re-fit of the bolted rig's
-        # structure must not move the bar runs that share the tool's parameter names)
-        start.update({k.split(":", 1)[1]: v for k, v in params.items()
-                      if k.startswith(run.rig + ":") and k.split(":", 1)[1] in names})
-        start = {k: (bool(v) if k.split(".")[-1] in _FLAGS else v) for k, v in start.items() if k in names}
-        outs = RIG_OUTPUTS[run.rig]
-        stop = None
-        if run.stop_preload_N is not None and "preload_N" in outs:
-            stop = StopAt(outs["preload_N"], run.stop_preload_N, run.stop_margin_s)
+        start = {"motor.n0_rpm": speed_levels()[run.speed], "solver.rtol": self.rtol,
+                 **_start(run, names, params, extra)}
         try:
             res = record_cs(unpacked, md, stop_time=run.duration_s, output_interval=self.output_interval,
-                            start_values=start, outputs=list(outs.values()), stop_at=stop)
+                            start_values=start, outputs=outputs, stop_at=stop)
         except Exception as e:  # RecordingError, or fmpy's plain Exception while setting up
             raise SimulationError(f"{path.name} for bundle {bundle} with {dict(params)}: {e}") from e
-        sig = {col: np.asarray(res[o], dtype=float) for col, o in outs.items()}
-        for col, y in sig.items():
-            if not np.all(np.isfinite(y)):
-                raise SimulationError(f"{path.name} for bundle {bundle}: non-finite {col} "
-                                      f"with {dict(params)}")
-        return np.asarray(res["time"], dtype=float), sig
+        return res["time"], res
+
+    def _engine(self, rig: str):  # noqa: ANN202 - a calibration.engine.MasterEngine
+        from ..calibration.engine import MasterEngine
+
+        eng = self._engines.get(rig)
+        if eng is None:
+            eng = self._engines[rig] = MasterEngine(
+                system=self.system, joint=RIG_JOINT[rig], t_settle=0.0,
+                output_interval=self.output_interval, rtol=self.rtol)
+        return eng
+
+    def files(self) -> list[Path]:
+        """The files whose content makes the simulated bundles: the rigs' combined FMUs, or the
+        system file, its FMUs and C&C² file for each rig's joint."""
+        rigs = sorted({r.rig for r in self.runs.values()})
+        if self.engine == "master":
+            return sorted({f for rig in rigs for f in self._engine(rig).files()})
+        return [self.fmu_dir / RIG_FMU[r] for r in rigs]
+
+    def _system_run(self, bundle: str, params: Mapping[str, float],
+                    extra: Mapping[str, float] | None, outputs: list[str], stop: StopAt | None
+                    ) -> tuple[np.ndarray, dict]:
+        from ..calibration.engine import EngineError
+
+        run = self.runs[bundle]
+        eng = self._engine(run.rig)
+        try:
+            start = _start(run, set(eng.parameters()), params, extra)
+            res = eng.simulate({k: float(v) for k, v in start.items()}, run.speed, run.duration_s,
+                               None, outputs, stop_at=stop)
+        except EngineError as e:
+            raise SimulationError(f"the system ({eng.joint}) for bundle {bundle}: {e}") from e
+        return res["time"], res
 
     def __call__(self, params: Mapping[str, float], bundles: Sequence[str] | None = None
                  ) -> dict[str, tuple[np.ndarray, dict[str, np.ndarray]] | list]:
