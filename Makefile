@@ -60,7 +60,7 @@ simulate: $(STAMP)
 
 # calibrate on medium (Table 1), predict slow and fast, bolted joint -> results/validation/
 validate: fmus
-	$(BIN)/impactsim validate --resume
+	$(BIN)/impactsim validate --resume $(if $(JOINT),--joint $(JOINT))
 
 # sim-to-real gap diagnosis of a case folder -> results/diagnosis/<case>/ (diagnosis.json, report.html)
 CASE ?= ../shared/data/examples/ex_stribeck
