@@ -25,7 +25,8 @@ import ctypes
 import math
 import os
 import threading
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -70,12 +71,8 @@ def record_cs(unpacked: str, model_description, *, stop_time: float, output_inte
         raise RecordingError(f"{md.modelName}: no variable(s) {missing}")
     if stop_at is not None and stop_at.name not in outputs:
         raise RecordingError(f"{md.modelName}: stop_at.name {stop_at.name!r} must be among the outputs")
-    with _LOAD_LOCK:  # fmpy chdirs into the binaries folder to load: concurrent loads race on the cwd
-        cwd = os.getcwd()
-        try:
-            fmu = instantiate_fmu(unpacked, md, fmi_type="CoSimulation")
-        finally:
-            os.chdir(cwd)
+    with loading():
+        fmu = instantiate_fmu(unpacked, md, fmi_type="CoSimulation")
     try:
         start = dict(start_values or {})
         fmu.setupExperiment(tolerance=None, startTime=0.0, stopTime=stop_time)
@@ -115,8 +112,20 @@ def extracted(fmu: Path | str) -> tuple[str, object]:
 _SOURCE = Path(__file__).with_name("cs_recording.c")
 # fmpy loads a shared library by chdir to its folder and back: two threads loading at once can
 # leave the process in the FMU's temporary binaries folder (a diagnosis then wrote its report
-# there); loads are serialised and the working directory restored
+# there), or find the working directory gone once another run removed that folder; loads are
+# serialised and the working directory restored
 _LOAD_LOCK = threading.Lock()
+
+
+@contextmanager
+def loading() -> Iterator[None]:
+    """Around every fmpy FMU instantiation in the process (this module's and the master's)."""
+    with _LOAD_LOCK:
+        cwd = os.getcwd()
+        try:
+            yield
+        finally:
+            os.chdir(cwd)
 
 
 def c_loop() -> object | None:

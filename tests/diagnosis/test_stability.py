@@ -6,7 +6,13 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from impactsim.diagnosis.stability import holds, perturbed, stability_sentence, verdict_stability
+from impactsim.diagnosis.stability import (
+    first_that_holds,
+    holds,
+    perturbed,
+    stability_sentence,
+    verdict_stability,
+)
 
 
 def test_perturbation_scales_every_value_and_keeps_a_zero_magnitude() -> None:
@@ -38,3 +44,37 @@ def test_record_counts_the_points_and_words_the_edge() -> None:
     steady = {**stab, "significant_in": 5, "reduction_range": [0.621, 0.622]}
     assert "stays 0.62" in stability_sentence(steady) and "all 5" in stability_sentence(steady)
     assert holds(steady)
+
+
+def _record(name: str, k: int) -> dict:
+    return {"effect": name, "significant_in": k, "of": 5}
+
+
+def test_the_first_significant_candidate_that_holds_is_the_verdict() -> None:
+    """Ranking order a, b, c, d with b not significant: a fails its redraws (1 of 5), b is not
+    tried, c holds (4 of 5), d is never drawn again."""
+    shares = {"a": 1, "c": 4, "d": 5}
+    tried: list[str] = []
+
+    def redraw(name: str) -> dict:
+        tried.append(name)
+        return _record(name, shares[name])
+
+    sig = {"a": True, "b": False, "c": True, "d": True}
+    verdict, records = first_that_holds(["a", "b", "c", "d"], sig, redraw)
+    assert verdict == "c" and tried == ["a", "c"]
+    assert {n: r["significant_in"] for n, r in records.items()} == {"a": 1, "c": 4}
+
+
+def test_no_significant_candidate_that_holds_gives_none() -> None:
+    verdict, records = first_that_holds(["a", "b"], {"a": True, "b": True},
+                                        lambda n: _record(n, 3))
+    assert verdict == "none" and set(records) == {"a", "b"}
+    verdict, records = first_that_holds(["a", "b"], {"a": False, "b": False},
+                                        lambda n: _record(n, 5))
+    assert verdict == "none" and records == {}
+
+
+def test_a_candidate_that_could_not_be_drawn_again_rests_on_its_fit() -> None:
+    verdict, records = first_that_holds(["a", "b"], {"a": True, "b": True}, lambda n: None)
+    assert verdict == "a" and records == {"a": None}

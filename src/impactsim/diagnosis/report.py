@@ -66,6 +66,7 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                    control: Mapping[str, Any] | None = None,
                    how_far: Mapping[str, Any] | None = None,
                    stability: Mapping[str, Any] | None = None,
+                   redraws: Mapping[str, Mapping[str, Any] | None] | None = None,
                    left_out: Mapping[str, str] | None = None,
                    identifiability: Mapping[str, Mapping[str, Any]] | None = None,
                    engine: Mapping[str, Any] | None = None) -> dict[str, Any]:
@@ -135,9 +136,15 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                 **{k: (_num(getattr(r, k)) if k != "significant" and k != "within_margin"
                        else bool(getattr(r, k)))
                    for k in RANK_EXTRA if hasattr(r, k)}, "identifiable": True})
-    if stability and doc["ranking"] and doc["ranking"][0]["effect"] == stability.get("effect"):
-        # the spec's per-candidate share of redraws in which it stayed significant (the best one)
-        doc["ranking"][0].update(significant_in=int(stability["significant_in"]), of=int(stability["of"]))
+    # the spec's per-candidate share of redraws in which it stayed significant (every candidate
+    # drawn again: the first, and each significant one tried before the verdict)
+    shares = {k: v for k, v in (redraws or {}).items() if v}
+    if stability:
+        shares.setdefault(stability["effect"], stability)
+    for entry in doc["ranking"]:
+        rec = shares.get(entry["effect"])
+        if rec:
+            entry.update(significant_in=int(rec["significant_in"]), of=int(rec["of"]))
     before = control["gap"] if control else gaps
     for name, rec in (identifiability or {}).items():
         if not rec["identifiable"]:

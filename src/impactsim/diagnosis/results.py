@@ -42,7 +42,8 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
            cand_tables: Mapping[str, pd.DataFrame] | None = None,
            base_params: Mapping[str, float] | None = None, calibrated_on: list[str] | None = None,
            calibration: Mapping | None = None, control: Mapping | None = None,
-           stability: Mapping | None = None, left_out: Mapping[str, str] | None = None,
+           stability: Mapping | None = None, redraws: Mapping[str, Mapping | None] | None = None,
+           left_out: Mapping[str, str] | None = None,
            identifiability: Mapping[str, Mapping] | None = None,
            engine: Mapping | None = None) -> Outcome:
     """Write `diagnosis.json` (validated), `report.html`, its figures and the CSV tables of
@@ -55,6 +56,7 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
     far = _how_far(case, loc, best, cand_tables, control)
     doc = report.build_document(name, calibrated_on=calibrated_on or [], calibration=calibration,
                                 control=control, how_far=far, stability=stability,
+                                redraws=redraws,
                                 parameters=dict(base_params or {}),
                                 gaps=gaps, localization=loc, ranking=ranking, verdict=verdict,
                                 rule=RULE.format(alpha=0.05, min_delta_chi2=MIN_DELTA_CHI2,

@@ -42,7 +42,7 @@ from .simulation import (
     fmu_defaults,
     record_length,
 )
-from .stability import PERTURBATIONS, holds, verdict_stability
+from .stability import PERTURBATIONS, first_that_holds, verdict_stability
 from .stats import sigmas
 
 SimulatorFactory = Callable[[Case], Callable]
@@ -155,7 +155,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     out = finish(out_dir, case.name, case, measured, inputs.segmentations, loc, d.ranking, d.verdict,
                  missing, shown, gaps=gaps, cand_tables=d.tables, base_params=base.parameters,
                  calibrated_on=base.calibrated_on, calibration=base.calibration, control=d.control,
-                 stability=d.stability, left_out=inputs.left_out,
+                 stability=d.stability, redraws=d.redraws, left_out=inputs.left_out,
                  identifiability={n: i.as_dict() for n, i in d.identifiability.items()},
                  engine=_engine_meta(base.simulate))
     if base.ckpt is not None:  # the report holds everything now
@@ -186,7 +186,8 @@ class Decision:
 
     ranking: pd.DataFrame | None = None
     verdict: str = "none"
-    stability: dict | None = None
+    stability: dict | None = None  # the redraws of the ranking's first candidate
+    redraws: dict[str, dict | None] = field(default_factory=dict)  # every candidate drawn again
     control: dict | None = None
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     segmentations: dict[str, dict[str, Segmentation]] = field(default_factory=dict)
@@ -323,17 +324,38 @@ def _fit_and_rank(case: Case, measured: Mapping[str, Features], metas: Mapping, 
                          parameters=params, n_boot=n_boot, sigma=sigma, control=control, references=refs)
     d.ranking, d.verdict = rk.table, rk.verdict
     d.tables.update({n: localise(measured, f, sigma) for n, f in cands.items()})
-    top = str(d.ranking.effect.iloc[0])
-    if stability and top in cands:
-        try:
-            d.stability = _stability(top, fits, cands, params, refs, n_boot, progress)
-        except (SimulationError, ValueError) as e:
-            missing.append(f"stability of {top} not checked: {e}")
-    if d.verdict != "none" and d.stability is not None and not holds(d.stability):
-        d.verdict = "none"  # significant in one draw of the chaos, not in the redraws
-    elif d.verdict != "none" and d.stability is None:
+    if stability:
+        _redraw_verdict(d, fits, cands, params, refs, n_boot, progress, missing)
+    elif d.verdict != "none":
         missing.append(f"{d.verdict} not drawn again (stability): the verdict rests on one draw")
     return d
+
+
+def _redraw_verdict(d: Decision, fits: CandidateFits, cands: Mapping, params: Mapping,
+                    refs: Mapping, n_boot: int, progress: bool, missing: list[str]) -> None:
+    """stability.first_that_holds over the ranking: the verdict is the first significant
+    candidate whose redraws hold, moved to the ranking's top; the best is drawn again even when
+    nothing is significant, for the report."""
+    def redraw(name: str) -> dict | None:
+        try:
+            return _stability(name, fits, cands, params, refs, n_boot, progress)
+        except (SimulationError, ValueError) as e:
+            missing.append(f"stability of {name} not checked: {e}")
+            return None
+
+    order = [n for n in d.ranking.effect if n in cands]
+    significant = dict(zip(d.ranking.effect, d.ranking.significant.astype(bool)))
+    if d.verdict == "none":
+        d.redraws = {order[0]: redraw(order[0])} if order else {}
+    else:
+        d.verdict, d.redraws = first_that_holds(order, significant, redraw)
+    if d.verdict != "none":
+        if d.redraws.get(d.verdict) is None:
+            missing.append(f"{d.verdict} not drawn again (stability): the verdict rests on one draw")
+        first = d.ranking.effect == d.verdict
+        d.ranking = pd.concat([d.ranking[first], d.ranking[~first]], ignore_index=True)
+    top = str(d.ranking.effect.iloc[0])
+    d.stability = d.redraws.get(top)
 
 
 def _identifiability(case: Case, names: list[str], base: BaseRun, measured: Mapping[str, Features],

@@ -15,7 +15,9 @@ applied to each prediction, with the fitting bundles' features and the candidate
 reference held. The report gives the spread of the reduction and in how many of the points the
 candidate is significant, and that decides: a best candidate significant in fewer than
 MIN_SHARE of the points (the fit's own and its redraws) is not the verdict (`holds`), since one
-draw of the chaos made it significant and the next would not.
+draw of the chaos made it significant and the next would not. Then the next significant
+candidate of the ranking is drawn again, and so on (`first_that_holds`): the verdict is the
+first significant candidate that holds, and every candidate drawn again carries its share.
 """
 
 from __future__ import annotations
@@ -71,6 +73,22 @@ def verdict_stability(effect: str, parameters: Mapping[str, float],
 def holds(stab: Mapping[str, Any]) -> bool:
     """The best candidate stays the verdict: significant in at least MIN_SHARE of the points."""
     return stab["significant_in"] >= MIN_SHARE * stab["of"] - 1e-12
+
+
+def first_that_holds(order: Sequence[str], significant: Mapping[str, bool],
+                     redraw: Callable[[str], Mapping[str, Any] | None]
+                     ) -> tuple[str, dict[str, Mapping[str, Any] | None]]:
+    """The verdict among the candidates in ranking order: the first significant one whose
+    redraws hold (`redraw(name)`: its stability record, None if it could not be drawn again, in
+    which case its verdict rests on the fit's draw alone), else "none"; and the records made."""
+    records: dict[str, Mapping[str, Any] | None] = {}
+    for name in order:
+        if not significant.get(name):
+            continue
+        records[name] = rec = redraw(name)
+        if rec is None or holds(rec):
+            return name, records
+    return "none", records
 
 
 def stability_sentence(stab: Mapping[str, Any]) -> str:

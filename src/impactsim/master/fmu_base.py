@@ -8,7 +8,6 @@ import ctypes
 import itertools
 import math
 import re
-import shutil
 import weakref
 from collections import deque
 from collections.abc import Iterator, Sequence
@@ -17,8 +16,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 
+from ..cs_recording import extracted, loading
 from .errors import CoSimulationError
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
@@ -99,7 +99,7 @@ class FmuBase:
         self._states = [d.variable.name for d in self.md.derivatives] if self.md.derivatives \
             else []
         self.feedthrough = self._feedthrough()
-        self._unzipdir = extract(str(self.path))
+        self._unzipdir = extracted(self.path)[0]  # once per process: runs may be many, in threads
         self.fmu = self._instantiate()
         self._in = VrBuffer([self.vr(n) for n in self.inputs])
         self._out = VrBuffer([self.vr(n) for n in self.outputs])
@@ -170,8 +170,9 @@ class FmuBase:
 
         cls = {(False, "cs"): FMU2Slave, (False, "me"): FMU2Model,
                (True, "cs"): FMU3Slave, (True, "me"): FMU3Model}[(self.fmi3, self.interface)]
-        fmu = cls(guid=self.md.guid, unzipDirectory=self._unzipdir,
-                  modelIdentifier=self.iface.modelIdentifier, instanceName=self.name)
+        with loading():  # fmpy loads the library by chdir: one load at a time in the process
+            fmu = cls(guid=self.md.guid, unzipDirectory=self._unzipdir,
+                      modelIdentifier=self.iface.modelIdentifier, instanceName=self.name)
         with self.guard("instantiate"):
             if self.fmi3:
                 def log3(env: Any, status: int, category: bytes, message: bytes) -> None:
@@ -232,7 +233,6 @@ class FmuBase:
             self.fmu.freeInstance()
         except Exception:  # noqa: S110 - closing after a failure must not mask it
             pass
-        shutil.rmtree(self._unzipdir, ignore_errors=True)
         _FMI2_INSTANCES.pop(getattr(self, "_fmi2_key", 0), None)
 
     # ---- values ------------------------------------------------------------------------------
