@@ -36,8 +36,10 @@ def main() -> int:
                 "time_to_25kN_s": s.time_to_target, "impacts": s.impacts,
                 "peak_mean_Nm": round(s.peak_mean, 2), "peak_std_Nm": round(s.peak_std, 2),
                 "impact_rate_per_s": round(s.impact_rate, 2),
-                "certificate": {k: s.certificate[k] for k in ("method", "max_rel_error",
-                                                              "n_peaks", "unmatched")},
+                # the local certificate has no unmatched peaks but a replay difference
+                "certificate": {k: s.certificate[k] for k in (
+                    "method", "max_rel_error", "n_peaks", "unmatched", "max_rel_replay_difference")
+                    if k in s.certificate},
             }
             print(f"{name}: {cases[name]['wall_time_s']:.1f} s wall "
                   f"(co-simulation {s.cosim_wall_time:.1f} s)", flush=True)

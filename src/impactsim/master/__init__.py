@@ -80,7 +80,9 @@ def _adaptive_flat(system: SystemSpec, fmus: dict[str, Any], fc: flat_coupler.Fl
         if local.max_impacts is None or len(kept) < local.max_impacts:
             kept.append((t, fc.keep(), u_scale.copy()))
 
-    window = system.model_copy(update={"outputs": [local.signal], "stop_when": None})
+    # a window ends where its pulse does: the signal back below the threshold
+    window = system.model_copy(update={"outputs": [local.signal], "stop_when": StopCondition(
+        signal=local.signal, op="<", value=local.threshold)})
 
     def run_window(snap: Any, t_end: float, settings: Settings, u_scale: Any) -> Any:
         fc.restore(snap)

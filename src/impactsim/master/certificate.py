@@ -30,10 +30,11 @@ impacts, so comparing whole runs peak by peak measures that drift, not the coupl
 certificate (`run(system, local=LocalCheck(...))`, adaptive runs) measures what chaos leaves
 well defined: at the start of each pulse (its signal rising through `threshold`) the run keeps
 the state of every FMU and of the master; after the run each impact is simulated again from
-that state over `window`, once at the run's settings and once at rtol times `rtol_factor`, and
-the two peaks are compared. Their difference is the coupling error of that impact alone; the
-replay at the run's own settings is also compared with the run (a restart from a kept state
-reproduces it up to the step-size controller's history).
+that state until its pulse ends (the signal below `threshold` again, at most `window`), once at
+the run's settings and once at rtol times `rtol_factor`, and the two peaks are compared. Their
+difference is the coupling error of that impact alone; the replay at the run's own settings is
+also compared with the run (a restart from a kept state reproduces it up to the step-size
+controller's history).
 """
 
 from __future__ import annotations
@@ -180,7 +181,7 @@ class LocalCheck:
 
     signal: str  # recorded signal 'instance.variable' whose pulses are certified
     threshold: float = 20.0  # a pulse starts where the signal rises through this
-    window: float = 1e-3  # each impact is simulated again over this long [s]
+    window: float = 1e-3  # each impact is simulated again until its pulse ends, at most this long [s]
     rtol_factor: float = 0.1  # the reference: the run's coupling tolerance times this
     max_impacts: int | None = None  # keep the states of the first so many pulses (None: all)
 
@@ -221,8 +222,8 @@ def certify_local(check: LocalCheck, kept: list[tuple[float, Any, np.ndarray]],
     rel = np.array([abs(i.error) / max(abs(i.reference), 1e-300) for i in impacts])
     replay = np.array([abs(i.peak - i.run_peak) / max(abs(i.run_peak), 1e-300)
                        for i in impacts])
-    return {"method": f"local: each impact from its kept state over {check.window * 1e3:g} ms, "
-                      f"rtol against rtol*{check.rtol_factor:g}",
+    return {"method": f"local: each impact again from its kept state, rtol against "
+                      f"rtol*{check.rtol_factor:g}",
             "signal": check.signal, "n_impacts": len(impacts),
             "max_abs_error": max((abs(i.error) for i in impacts), default=float("nan")),
             "max_rel_error": float(rel.max()) if rel.size else float("nan"),
