@@ -26,7 +26,7 @@ from impactsim.diagnosis.effects import EFFECTS
 from impactsim.diagnosis.generator import answer_path, generate_case
 from impactsim.diagnosis.replicates import options_error
 from impactsim.diagnosis.run import default_simulator, diagnose
-from impactsim.diagnosis.simulation import RTOL, rtol_error
+from impactsim.diagnosis.simulation import DEFAULT_ENGINE, ENGINES, RTOL, rtol_error
 
 HERE = Path(__file__).resolve().parent
 
@@ -44,6 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--replicates", type=int, default=1, help="as impactsim diagnose --replicates")
     p.add_argument("--rtol", type=float, default=RTOL, help="as impactsim diagnose --rtol")
     p.add_argument("--no-calibrate", action="store_true", help="FMU defaults as the base")
+    p.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
+                   help="as impactsim diagnose --engine (the cases are made with the combined FMUs)")
     p.add_argument("--work", type=Path, default=HERE.parent / "results" / "bench_diagnosis")
     p.add_argument("--out", type=Path, default=HERE / "results" / "diagnosis.json")
     a = p.parse_args(argv)
@@ -70,7 +72,8 @@ def main(argv: list[str] | None = None) -> int:
         if not (out / "diagnosis.json").exists():
             diagnose_case(case, out, cands, max_evaluations=a.max_evaluations, boot=a.boot,
                           calibration_evaluations=None if a.no_calibrate else a.calibration_evaluations,
-                          jaw_scatter=a.jaw_scatter, replicates=a.replicates, rtol=a.rtol)
+                          jaw_scatter=a.jaw_scatter, replicates=a.replicates, rtol=a.rtol,
+                          engine=a.engine)
             t_diag = time.perf_counter() - t0 - t_gen
             write_text(timing, json.dumps({"diagnose_s": t_diag}))
         else:  # resumed: the time of the run that made it, if it was recorded
@@ -100,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     result = {"machine": machine_gauge(), "truths": truths, "candidates": cands,
               "duration_scale": a.duration_scale,
               "max_evaluations": a.max_evaluations, "calibrated_base": not a.no_calibrate,
-              "jaw_scatter": a.jaw_scatter, "replicates": a.replicates, "rtol": a.rtol, "cases": rows,
+              "jaw_scatter": a.jaw_scatter, "replicates": a.replicates, "rtol": a.rtol,
+              "engine": a.engine, "cases": rows,
               "confusion": {r["truth"]: r["verdict"] for r in rows},
               "correct": sum(r["correct"] for r in rows), "n": len(rows)}
     a.out.parent.mkdir(parents=True, exist_ok=True)
@@ -121,14 +125,15 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
 
 def diagnose_case(case: Path, out: Path, effects: list[str], *, max_evaluations: int, boot: int,
                   calibration_evaluations: int | None, jaw_scatter: float = 0.0, replicates: int = 1,
-                  rtol: float = RTOL) -> None:
+                  rtol: float = RTOL, engine: str = DEFAULT_ENGINE) -> None:
     """One benchmark diagnosis with the benchmark's options (`calibration_evaluations` None: no
     base calibration); bench_at_truth.py runs its pinned cases through this too, so that they
     differ from the blind run in the pinned candidate only."""
-    cal = None if calibration_evaluations is None else BaseCalibrator(max_nfev=calibration_evaluations)
+    cal = None if calibration_evaluations is None else BaseCalibrator(max_nfev=calibration_evaluations,
+                                                                      engine=engine)
     diagnose(case, out, effects=effects, max_evaluations=max_evaluations, n_boot=boot, calibrator=cal,
              simulator_factory=partial(default_simulator, jaw_scatter=jaw_scatter, replicates=replicates,
-                                       rtol=rtol))
+                                       rtol=rtol, engine=engine))
 
 
 def machine_gauge() -> dict[str, object]:
