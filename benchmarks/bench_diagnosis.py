@@ -45,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rtol", type=float, default=RTOL, help="as impactsim diagnose --rtol")
     p.add_argument("--no-calibrate", action="store_true", help="FMU defaults as the base")
     p.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
-                   help="as impactsim diagnose --engine (the cases are made with the combined FMUs)")
+                   help="as impactsim diagnose --engine; the cases are made by the same engine")
     p.add_argument("--work", type=Path, default=HERE.parent / "results" / "bench_diagnosis")
     p.add_argument("--out", type=Path, default=HERE / "results" / "diagnosis.json")
     a = p.parse_args(argv)
@@ -63,10 +63,13 @@ def main(argv: list[str] | None = None) -> int:
         case = a.work / "cases" / f"case_{truth}"
         out = a.work / "diagnoses" / f"case_{truth}"
         t0 = time.perf_counter()
+        made_by = _made_by(case)
+        if made_by not in (None, a.engine):
+            p.error(f"{case}: made by engine {made_by!r}, not {a.engine!r}; use another --work")
         if not (case / "case.yaml").exists():
             # the seed follows the truth, not its position, so a subset run makes the same cases
             generate_case(case, None if truth == "none" else truth, seed=a.seed + every.index(truth),
-                          duration_scale=a.duration_scale)
+                          duration_scale=a.duration_scale, engine=a.engine)
         t_gen = time.perf_counter() - t0
         timing = out / "bench_timing.json"
         if not (out / "diagnosis.json").exists():
@@ -113,6 +116,14 @@ def main(argv: list[str] | None = None) -> int:
     os.replace(tmp, a.out)
     print(f"{result['correct']}/{result['n']} correct; wrote {a.out}")
     return 0
+
+
+def _made_by(case: Path) -> str | None:
+    """The engine that made an existing case (its answer's `engine`; "fmu" before it was
+    recorded), None if the case is not there yet."""
+    if not (case / "case.yaml").exists() or not answer_path(case).exists():
+        return None
+    return json.loads(answer_path(case).read_text()).get("engine", "fmu")
 
 
 def add_run_options(p: argparse.ArgumentParser) -> None:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
@@ -23,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from . import runs
+from .master.certificate import summarise as summarise_certificate
 from .master.spec import Algorithm
 from .pulses import detect_pulses
 from .states import classify, jaw_parameters, state_durations
@@ -30,7 +30,7 @@ from .states import classify, jaw_parameters, state_durations
 JAW_ANGLE = "jaws.e"  # recorded so the classifier need not rebuild the jaw angle
 SIM_KEYS = ("duration", "algorithm", "certificate")  # --set keys that are not FMU parameters
 ALGORITHMS = get_args(Algorithm)
-PULSE_THRESHOLD, PULSE_MERGE_GAP = 20.0, 2e-3  # impactsim.pulses defaults, also for the certificate
+PULSE_THRESHOLD, PULSE_MERGE_GAP = 20.0, 2e-3  # impactsim.pulses defaults, as the certificate's
 # local: each impact re-run from its kept state (default for adaptive runs); doubling: the whole
 # run again at rtol/10 (or half the step); reference: strong coupling of the same FMUs
 CERTIFICATES = ("local", "doubling", "reference")
@@ -195,58 +195,6 @@ def _with_jaw_angle(spec: Any, signals: dict[str, str]) -> tuple[Any, dict[str, 
     return spec.model_copy(update={"outputs": outputs}), {**signals, "jaw_angle": ref}
 
 
-def _local_certificate(local: dict[str, Any], t_min: float) -> dict[str, Any]:
-    """The run's local certificate (master.certificate.certify_local), headline numbers for the
-    reported impacts (from the hammer phase on), the full list kept."""
-    rep = [i for i in local["impacts"] if i["start"] >= t_min]
-    rel = np.array([abs(i["error"]) / max(abs(i["reference"]), 1e-300) for i in rep])
-    replay = np.array([abs(i["peak"] - i["run_peak"]) / max(abs(i["run_peak"]), 1e-300)
-                       for i in rep])
-    out = {"signal": local["signal"], "method": local["method"], "n_peaks": len(rep),
-           "max_abs_error": max((abs(i["error"]) for i in rep), default=float("nan")),
-           "max_rel_error": float(rel.max()) if rel.size else float("nan"),
-           "mean_rel_error": float(rel.mean()) if rel.size else float("nan"),
-           "max_rel_replay_difference": float(replay.max()) if replay.size else float("nan"),
-           "reference_wall_time": local["wall_time"],
-           "all_peaks": {"n_peaks": local["n_impacts"], "max_abs_error": local["max_abs_error"],
-                         "max_rel_error": local["max_rel_error"]},
-           "peaks": local["impacts"]}
-    out["holds_0.5%"] = bool(rel.size and rel.max() <= 5e-3)
-    return out
-
-
-def _certificate(spec: Any, result: Any, signal: str, method: str, t_min: float,
-                 progress: bool) -> dict[str, Any]:
-    """certify() with the pulse rules (20 N.m, one peak per 2 ms); the headline numbers are for
-    the reported pulses (after the run-down), the full list is kept. `local`: the run's own
-    local certificate (no re-run here); a run that could not keep states (not adaptive over
-    Co-Simulation FMUs) falls back to the re-run at rtol/10."""
-    from .master import certify
-
-    if method == "local" and "local_certificate" in result.info:
-        return _local_certificate(result.info["local_certificate"], t_min)
-    method = "doubling" if method == "local" else method
-    if progress:  # the certificate's re-run has no progress bar of its own
-        what = ("strong-coupling reference" if method == "reference" else
-                "re-run at rtol/10" if spec.algorithm == "adaptive" else "step-doubling re-run")
-        print(f"coupling-error certificate: {what} ...", file=sys.stderr, flush=True)
-    cert = certify(spec, result, signal, method=method, threshold=PULSE_THRESHOLD,
-                   separation=PULSE_MERGE_GAP)
-    rep = [p for p in cert.peaks if p.time >= t_min]
-    err = np.array([abs(p.error) for p in rep])
-    rel = np.array([abs(p.error) / max(abs(p.reference), 1e-300) for p in rep])
-    out = {"signal": cert.signal, "method": cert.method, "n_peaks": len(rep),
-           "max_abs_error": float(err.max()) if err.size else float("nan"),
-           "max_rel_error": float(rel.max()) if rel.size else float("nan"),
-           "mean_rel_error": float(rel.mean()) if rel.size else float("nan"),
-           "unmatched": cert.unmatched, "reference_wall_time": cert.reference_wall_time,
-           "all_peaks": {"n_peaks": cert.n_peaks, "max_abs_error": cert.max_abs_error,
-                         "max_rel_error": cert.max_rel_error},
-           "peaks": [asdict(p) for p in cert.peaks]}
-    out["holds_0.5%"] = bool(rel.size and out["unmatched"] == 0 and rel.max() <= 5e-3)
-    return out
-
-
 def _summary_stats(t: np.ndarray, pulses: pd.DataFrame, cycles: pd.DataFrame
                    ) -> dict[str, Any]:
     pk, wd = pulses["peak"].to_numpy(), pulses["width"].to_numpy()
@@ -384,7 +332,7 @@ def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result
     # the certificate's re-run is C code that releases the GIL: it runs beside the tables and
     # figures (the second core), which need only this run
     with ThreadPoolExecutor(max_workers=1) as pool:
-        pending = pool.submit(_certificate, spec, result, signals["torque"], cert_method,
+        pending = pool.submit(summarise_certificate, spec, result, signals["torque"], cert_method,
                               t_hammer, progress)
         _write_tables_and_figures(rd, spec, signals, df, labels, pulses, cycles, jaw, hammer,
                                   csv, plots, target, time_to)

@@ -75,3 +75,19 @@ def test_calibrate_runs_through_a_swapped_joint_fmu(tmp_path) -> None:  # noqa: 
     assert rec["engine"]["files"][str(joint)] == hashlib.sha256(joint.read_bytes()).hexdigest()
     assert rec["features"]["peak_mean"] == pytest.approx(192.2, rel=0.03)
     assert rec["values"]["socket.k"] != 12000.0
+    # the reported run is certified: each impact's coupling error, from its kept state
+    cert = rec["certificate"]
+    assert cert["speed"] == "medium" and cert["n_peaks"] >= 3
+    assert cert["max_rel_error"] <= 5e-3 and cert["holds_0.5%"]
+
+
+def test_the_certificate_of_a_run_bounds_its_coupling_error_per_impact() -> None:
+    """MasterEngine.certificate: every impact after the run-up simulated again from its kept
+    state at rtol/10; the error it states is below the strong coupling's difference budget
+    (0.5 % of the peak), and the combined FMU says that it couples nothing."""
+    c = MasterEngine(t_settle=0.05).certificate({}, "fast", 0.2, None)
+    assert c["signal"] == "joint.measured_torque" and c["n_peaks"] >= 5
+    assert 0.0 < c["max_rel_error"] <= 5e-3 and c["holds_0.5%"]
+    # the replay at the run's own settings restarts from the kept state: it is the run's peak
+    assert c["max_rel_replay_difference"] <= 1e-4
+    assert FmuEngine().certificate({}, "fast", 0.2, None)["method"] == "none"

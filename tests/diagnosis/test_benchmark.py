@@ -83,3 +83,8 @@ def test_diagnosis_through_a_swapped_joint_fmu(tmp_path: Path) -> None:
     assert d["engine"]["kind"] == "master"
     assert d["engine"]["files"][str(joint)] == hashlib.sha256(joint.read_bytes()).hexdigest()
     assert d["verdict"] == "anvil_torsion_mode", d["ranking"]
+    # the holdout runs of the base and of the verdict are certified impact by impact
+    cert = d["engine"]["certificate"]
+    assert set(cert) == {"base", "anvil_torsion_mode"}
+    for runs in cert.values():
+        assert runs and all(c["n_peaks"] >= 3 and c["max_rel_error"] <= 5e-3 for c in runs.values())

@@ -85,6 +85,7 @@ def _config(args: argparse.Namespace):  # noqa: ANN202 - a CalibrationConfig
 
 def _calibrate(args: argparse.Namespace) -> int:
     from ..atomic import write_text
+    from .certificate import certificate_line, final_certificates
     from .execution import Runner, _json_safe
     from .reference import bundle_targets, table1_targets
     from .steps import calibrate, signature
@@ -102,14 +103,17 @@ def _calibrate(args: argparse.Namespace) -> int:
                 scheduler=args.scheduler, workers=args.workers, progress=not args.no_progress,
                 signature=signature(cfg, targets, speed), resume=args.resume) as runner:
         res = calibrate(cfg, targets, speed, runner)
+    certs = final_certificates(cfg, res.values, [speed])
     path = args.out / f"calibration_{speed}.json"
-    write_text(path, json.dumps(_json_safe({**res.as_dict(), "engine": cfg.engine_meta()}), indent=2))
+    write_text(path, json.dumps(_json_safe({**res.as_dict(), "engine": cfg.engine_meta(),
+                                            "certificate": certs[speed]}), indent=2))
     for s in res.steps:
         print(f"[{s.name}] fitted {s.fitted or '-'}; not determined by the data: {s.kept or '-'}"
               + (f" ({s.note})" if s.note else ""))
     for t in res.targets:
         sim = res.features.get(t["name"], float("nan"))
         print(f"  {t['name']:<14} target {t['value']:.5g}  simulated {sim:.5g}")
+    print(certificate_line(certs))
     print(f"values: {json.dumps(res.values)}\n{len(res.failures)} failed evaluation(s); wrote {path}")
     return 0
 

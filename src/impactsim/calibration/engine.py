@@ -72,6 +72,12 @@ class EngineBase(ABC):
                  seed: int | None, outputs: list[str]) -> dict[str, np.ndarray]:
         """{"time": grid, output: values on it} of one run."""
 
+    @abstractmethod
+    def certificate(self, params: dict[str, float], speed: str, duration: float,
+                    seed: int | None, stop_at: StopAt | None = None) -> dict[str, Any]:
+        """The coupling-error certificate of one run (what the co-simulation alone adds to its
+        torque peaks), for the runs a result is reported from."""
+
     def evaluate(self, params: dict[str, float], speed: str, duration: float,
                  seed: int | None) -> tuple[pd.DataFrame, dict[str, float]]:
         """All pulses (column `main`: counted as an impact, see features.main_impacts) and the
@@ -103,6 +109,11 @@ class FmuEngine(EngineBase):
         if bad:
             raise EngineError(f"{self.fmu}: no parameter(s) {bad}; the FMU has e.g. "
                               f"{sorted(known)[:8]} ... (see modelica/README.md)")
+
+    def certificate(self, params: dict[str, float], speed: str, duration: float,
+                    seed: int | None, stop_at: StopAt | None = None) -> dict[str, Any]:
+        return {"method": "none", "fmu": Path(self.fmu).name,
+                "reason": "one FMU holds tool and rig: no coupling between FMUs to certify"}
 
     def simulate(self, params: dict[str, float], speed: str, duration: float,
                  seed: int | None, outputs: list[str]) -> dict[str, np.ndarray]:
@@ -203,12 +214,12 @@ class MasterEngine(EngineBase):
                 return f"{inst}.{output}"
         raise EngineError(f"no FMU of the system has output '{output}'")
 
-    def simulate(self, params: dict[str, float], speed: str, duration: float,
-                 seed: int | None, outputs: list[str], stop_at: StopAt | None = None
-                 ) -> dict[str, np.ndarray]:
-        """`stop_at`: end `margin_s` after output `name` first reaches `level` (the grid then
-        ends there), as cs_recording's."""
-        from ..master import CoSimulationError, StopCondition, run
+    def _run(self, params: dict[str, float], speed: str, duration: float, seed: int | None,
+             outputs: list[str], stop_at: StopAt | None, certify: bool = False
+             ) -> tuple[Any, Any, dict[str, str]]:
+        """The master's run (spec, Result, output name -> 'instance.variable'); `certify`: with
+        the local certificate of the torque's impacts."""
+        from ..master import CoSimulationError, LocalCheck, StopCondition, run
 
         if speed not in speed_levels():
             raise EngineError(f"unknown speed '{speed}', expected one of {list(speed_levels())}")
@@ -220,10 +231,29 @@ class MasterEngine(EngineBase):
         spec = cs.spec.model_copy(update={"stop_time": cs.spec.start_time + duration,
                                           "outputs": list(dict.fromkeys(refs.values())),
                                           "stop_when": stop})
+        local = LocalCheck(refs[self.torque_output]) if certify else None
         try:
-            res = run(spec)
+            return spec, run(spec, local=local), refs
         except CoSimulationError as e:
             raise EngineError(f"system at speed={speed}, params={params}: {e}") from e
+
+    def certificate(self, params: dict[str, float], speed: str, duration: float,
+                    seed: int | None, stop_at: StopAt | None = None) -> dict[str, Any]:
+        """The run's certificate (master.certificate.summarise: local where the master keeps
+        states, else the re-run) for the impacts after `t_settle`."""
+        from ..master.certificate import summarise
+
+        spec, res, refs = self._run(params, speed, duration, seed, [self.torque_output], stop_at,
+                                    certify=True)
+        cert = summarise(spec, res, refs[self.torque_output], t_min=self.t_settle)
+        return {**cert, "speed": speed, "duration_s": duration}
+
+    def simulate(self, params: dict[str, float], speed: str, duration: float,
+                 seed: int | None, outputs: list[str], stop_at: StopAt | None = None
+                 ) -> dict[str, np.ndarray]:
+        """`stop_at`: end `margin_s` after output `name` first reaches `level` (the grid then
+        ends there), as cs_recording's."""
+        spec, res, refs = self._run(params, speed, duration, seed, outputs, stop_at)
         end = float(res.time[-1]) - spec.start_time  # the stop condition may end it early
         grid = spec.start_time + self.output_interval * np.arange(
             int(np.floor(end / self.output_interval * (1 + 1e-12))) + 1)

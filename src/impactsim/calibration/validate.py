@@ -22,6 +22,7 @@ import numpy as np  # noqa: E402
 
 from ..atomic import save_figure, write_text  # noqa: E402
 from ..paths import FMUS, RESULTS  # noqa: E402
+from .certificate import certificate_line, final_certificates  # noqa: E402
 from .config import CalibrationConfig  # noqa: E402
 from .engine import FmuEngine, MasterEngine  # noqa: E402
 from .execution import Runner, _json_safe  # noqa: E402
@@ -128,7 +129,9 @@ def bolted_joint(values: dict[str, float], out: Path, duration: float = 0.8,
             "are constantly high (Fig. 18); the simulated rotation is 25 % slower than the measured one",
             "motor_rpm_tightening": rpm, "n_impacts": int(len(pulses)),
             "thread_torque_maxima": maxima, "maxima_trend": trend, "final_preload_N": float(F[-1]),
-            "parameters": params}
+            "parameters": params,
+            "certificate": {k: v for k, v in eng.certificate(params, "medium", duration, None).items()
+                            if k != "peaks"}}
     write_text(out / "bolted_joint_medium.json", json.dumps(_json_safe(data), indent=2))
     return data
 
@@ -148,7 +151,8 @@ def _medium_only(runner: Runner, cfg: CalibrationConfig, table: Table1, out: Pat
                  runs: int) -> dict[str, Any]:
     cal = calibrate(cfg, table1_targets("medium", table), "medium", runner)
     write_text(out / "calibration_medium.json", json.dumps(_json_safe(cal.as_dict()), indent=2))
-    result: dict[str, Any] = {"calibrated_on": ["medium"], "values": cal.values, "speeds": {}}
+    result: dict[str, Any] = {"calibrated_on": ["medium"], "values": cal.values, "speeds": {},
+                              "certificate": final_certificates(cfg, cal.values, SPEEDS)}
     for speed in SPEEDS:
         peaks, cmp = _predict(runner, cfg, cal.values, speed, table, runs)
         write_text(out / f"{speed}.json", json.dumps(_json_safe(cmp), indent=2))
@@ -166,6 +170,7 @@ def _leave_one_out(runner: Runner, cfg: CalibrationConfig, table: Table1, out: P
         write_text(out / f"calibration_without_{held}.json", json.dumps(_json_safe(cal.as_dict()), indent=2))
         _, cmp = _predict(runner, cfg, cal.values, held, table, runs, HELD_OUT_TOLERANCE)
         cmp["calibrated_on"] = on
+        cmp["certificate"] = final_certificates(cfg, cal.values, [held])[held]
         result[held] = cmp
     return result
 
@@ -235,12 +240,16 @@ def table_text(summary: dict[str, Any]) -> str:
     lines: list[str] = []
     if "speeds" in summary:
         lines += _rows("calibrated on medium only:", summary["speeds"])
+        lines.append("  " + certificate_line(summary["certificate"]))
     if "leave_one_out" in summary:
-        lines += _rows("each level predicted from a calibration on the other two:", summary["leave_one_out"])
+        loo = summary["leave_one_out"]
+        lines += _rows("each level predicted from a calibration on the other two:", loo)
+        lines.append("  " + certificate_line({s: loo[s]["certificate"] for s in SPEEDS}))
     if "bolted_joint" in summary:
         b = summary["bolted_joint"]
         lines.append(f"bolted joint, medium: 25 kN at {b['t_25kN_s']:.3f} s, motor at "
                      f"{b['motor_rpm_tightening']:.0f} rpm while tightening; thread-torque maxima "
                      f"{b['maxima_trend']['first_mean']:.1f} -> {b['maxima_trend']['last_mean']:.1f} N·m: "
                      f"{b['maxima_trend']['verdict']}")
+        lines.append("  " + certificate_line({"bolted joint": b["certificate"]}))
     return "\n".join(lines)

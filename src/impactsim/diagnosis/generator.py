@@ -24,7 +24,7 @@ from ..measurement import measurement_chain
 from ..measurement.chain import DEFAULT_FILTER
 from .effects import EFFECTS
 from .replicates import draw_phases
-from .simulation import BundleRun, FmuSimulator
+from .simulation import DEFAULT_ENGINE, ENGINES, BundleRun, FmuSimulator
 
 LAYOUT = {  # bundle: (rig, speed, sample rate, duration; bolted joint: the maximum)
     "hb_slow": ("hopkinson_bar", "slow", 50000.0, 1.0),
@@ -108,16 +108,17 @@ def _write_bundle(folder: Path, name: str, t: np.ndarray, sig: Mapping[str, np.n
 
 def record_bundles(params: Mapping[str, float], *, seed: int = 0, duration_scale: float = 1.0,
                    simulator: FmuSimulator | None = None, bundles: list[str] | None = None,
-                   reaction: bool = False
+                   reaction: bool = False, engine: str = DEFAULT_ENGINE, system: Path | None = None
                    ) -> tuple[dict[str, BundleRun], dict[str, tuple[np.ndarray, dict[str, np.ndarray]]]]:
     """The bundles of one case as the rig records them, unwritten: the runs (with the scatter
     phases drawn from `seed`) and per bundle the time and signals after the measurement chain,
     a bolted record cut where the rig stops the tool. `bundles`: a subset of the standard five;
-    `reaction`: the rigs had a reaction-torque sensor at the grip (column reaction_torque_Nm)."""
+    `reaction`: the rigs had a reaction-torque sensor at the grip (column reaction_torque_Nm).
+    `engine`, `system`: what simulates the rigs (simulation.ENGINES), unless `simulator` is given."""
     runs = _runs(seed, duration_scale)
     if bundles is not None:
         runs = {b: r for b, r in runs.items() if b in bundles}
-    sim = simulator or FmuSimulator(runs)
+    sim = simulator or FmuSimulator(runs, engine=engine, system=system)
     sims = {b: v for b, v in sim(params).items() if b in runs}
     if not reaction:
         sims = {b: (t, {k: y for k, y in sig.items() if k != "reaction_torque_Nm"})
@@ -142,11 +143,13 @@ def answer_path(case: Path) -> Path:
 
 def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, float] | None = None,
                   seed: int = 0, duration_scale: float = 1.0, simulator: FmuSimulator | None = None,
-                  bundles: list[str] | None = None, reaction: bool = False) -> Path:
+                  bundles: list[str] | None = None, reaction: bool = False,
+                  engine: str = DEFAULT_ENGINE, system: Path | None = None) -> Path:
     """Write the case folder `out` (atomically: built beside it, then renamed) and
     `<out>.answer.json` beside it. `effect=None` is the control. `bundles`: a subset of the
     standard five (quick tests); the split keeps each bundle's standard role. `reaction`: every
-    bundle carries the reaction torque on the holder (reaction_torque_Nm)."""
+    bundle carries the reaction torque on the holder (reaction_torque_Nm). `engine`: the rigs'
+    combined FMUs ("fmu") or the system `system` through the co-simulation master ("master")."""
     out = Path(out)
     if effect is not None and effect not in EFFECTS:
         raise ValueError(f"unknown effect {effect!r}; expected one of {sorted(EFFECTS)} or None")
@@ -162,7 +165,7 @@ def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, flo
                  for k, (d, lo, hi) in e.parameters.items()}
         params = {e.flag: 1.0, **drawn, **(parameters or {})}
     runs, signals = record_bundles(params, seed=seed, duration_scale=duration_scale, simulator=simulator,
-                                   bundles=bundles, reaction=reaction)
+                                   bundles=bundles, reaction=reaction, engine=engine, system=system)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}."))
     counts = {}
@@ -179,6 +182,7 @@ def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, flo
         raise
     answer = {"case": out.name, "effect": effect or "none", "parameters": params, "seed": seed,
               "scatter": SCATTER, "noise": NOISE, "duration_scale": duration_scale,
+              "engine": engine if simulator is None else type(simulator).__name__,
               "scatter_phases": {n: dict(r.fixed) for n, r in runs.items()}, "n_impacts": counts}
     write_text(answer_path(out), json.dumps(answer, indent=2))
     return out
@@ -192,9 +196,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration-scale", type=float, default=1.0, help="shorter bundles for quick tests")
     p.add_argument("--reaction", action="store_true",
                    help="the rigs had a reaction-torque sensor at the grip: write reaction_torque_Nm")
+    p.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
+                   help="what simulates the rigs: their combined FMUs, or the system through the master")
+    p.add_argument("--system", type=Path, help="engine master: the system file (default configs/system.yaml)")
     a = p.parse_args(argv)
     path = generate_case(a.out, None if a.effect == "none" else a.effect, seed=a.seed,
-                         duration_scale=a.duration_scale, reaction=a.reaction)
+                         duration_scale=a.duration_scale, reaction=a.reaction, engine=a.engine,
+                         system=a.system)
     print(f"wrote {path} (answer: {path.name}.answer.json beside it)")
     return 0
 

@@ -150,6 +150,9 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                           progress=progress, n_boot=n_boot, stability=stability)
     elif base.simulate is not None:
         missing.append("candidate effects not fitted (--no-fit)")
+    engine = _engine_meta(base.simulate)
+    if engine is not None and base.simulate is not None:
+        engine["certificate"] = _certificates(case, base, d, progress)
     shown = {base.label: base.segmentations,
              **({d.verdict: d.segmentations[d.verdict]} if d.verdict in d.segmentations else {})}
     out = finish(out_dir, case.name, case, measured, inputs.segmentations, loc, d.ranking, d.verdict,
@@ -157,7 +160,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
                  calibrated_on=base.calibrated_on, calibration=base.calibration, control=d.control,
                  stability=d.stability, redraws=d.redraws, left_out=inputs.left_out,
                  identifiability={n: i.as_dict() for n, i in d.identifiability.items()},
-                 engine=_engine_meta(base.simulate))
+                 engine=engine)
     if base.ckpt is not None:  # the report holds everything now
         base.ckpt.remove()
     return out
@@ -192,6 +195,27 @@ class Decision:
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     segmentations: dict[str, dict[str, Segmentation]] = field(default_factory=dict)
     identifiability: dict[str, Identifiability] = field(default_factory=dict)
+    parameters: dict[str, dict[str, float]] = field(default_factory=dict)  # each candidate's fit
+
+
+def _certificates(case: Case, base: BaseRun, d: Decision, progress: bool) -> dict[str, dict]:
+    """The coupling-error certificate of the runs the verdict is judged on: the holdout bundles
+    of the base and of the verdict (at its fitted parameters), so that no reported gap is a
+    co-simulation artefact."""
+    sim = base.simulate
+    hold = [b for b in case.holdout if b in getattr(sim, "runs", {})]
+    if not hasattr(sim, "certificate") or not hold:
+        return {"base": {"method": "none", "reason": "the simulator certifies no runs"}}
+    runs = {"base": dict(base.parameters)}
+    if d.verdict in d.parameters:
+        runs[d.verdict] = {**base.parameters, EFFECTS[d.verdict].flag: 1.0, **d.parameters[d.verdict]}
+    out: dict[str, dict] = {}
+    for label, params in tqdm(runs.items(), desc="coupling-error certificate", disable=not progress):
+        try:
+            out[label] = sim.certificate(params, hold)
+        except SimulationError as e:
+            out[label] = {"method": "failed", "reason": str(e)}
+    return out
 
 
 def _reference_base(ref: Case, measured: Mapping[str, Features], missing: list[str]) -> BaseRun:
@@ -313,7 +337,8 @@ def _fit_and_rank(case: Case, measured: Mapping[str, Features], metas: Mapping, 
             refs[name] = ref
     if fits.control and cands:
         fits.best_control([params[n] for n in names if n in params])
-    d = Decision(control=fits.control, segmentations=fits.segmentations, identifiability=ident)
+    d = Decision(control=fits.control, segmentations=fits.segmentations, identifiability=ident,
+                 parameters=params)
     if fits.control:
         d.tables[CONTROL] = localise(measured, fits.control["features"], sigma)
         fits.control["gap"] = {r: gap(d.tables[CONTROL], case.names(r)) for r in report.SETS}

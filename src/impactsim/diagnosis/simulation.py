@@ -197,6 +197,35 @@ class FmuSimulator:
             raise SimulationError(f"the system ({eng.joint}) for bundle {bundle}: {e}") from e
         return res["time"], res
 
+    def certificate(self, params: Mapping[str, float], bundles: Sequence[str]
+                    ) -> dict[str, dict]:
+        """Per bundle, the coupling-error certificate of its run at `params` (engine master:
+        MasterEngine.certificate, each impact again from its kept state; engine fmu: one FMU
+        holds tool and rig, nothing is coupled). A bundle with replicate runs: its first."""
+        names = [b for b in bundles if b in self.runs]
+        if self.engine != "master":
+            return {b: {"method": "none", "reason": f"{RIG_FMU[self.runs[b].rig]} holds tool and "
+                        "rig: no coupling between FMUs to certify"} for b in names}
+        with ThreadPoolExecutor(max_workers=max(1, self.workers)) as pool:
+            certs = list(pool.map(lambda b: self._certify(b, params), names))
+        return dict(zip(names, certs))
+
+    def _certify(self, bundle: str, params: Mapping[str, float]) -> dict:
+        from ..calibration.engine import EngineError
+
+        run = self.runs[bundle]
+        eng = self._engine(run.rig)
+        outs = RIG_OUTPUTS[run.rig]
+        stop = (StopAt(outs["preload_N"], run.stop_preload_N, run.stop_margin_s)
+                if run.stop_preload_N is not None else None)
+        start = _start(run, set(eng.parameters()), params, (run.replicates or (None,))[0])
+        try:
+            cert = eng.certificate({k: float(v) for k, v in start.items()}, run.speed,
+                                   run.duration_s, None, stop_at=stop)
+        except EngineError as e:
+            raise SimulationError(f"the system ({eng.joint}) for bundle {bundle}: {e}") from e
+        return {k: v for k, v in cert.items() if k != "peaks"}
+
     def __call__(self, params: Mapping[str, float], bundles: Sequence[str] | None = None
                  ) -> dict[str, tuple[np.ndarray, dict[str, np.ndarray]] | list]:
         """{bundle: (time, signals)}, or a list of them for a bundle with replicate runs."""

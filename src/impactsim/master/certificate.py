@@ -39,9 +39,10 @@ controller's history).
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
@@ -232,3 +233,57 @@ def certify_local(check: LocalCheck, kept: list[tuple[float, Any, np.ndarray]],
             "wall_time": wall, "run_wall_time": run_wall,
             "impacts": [{"start": i.start, "peak": i.peak, "reference": i.reference,
                          "error": i.error, "run_peak": i.run_peak} for i in impacts]}
+
+
+def summarise_local(local: dict[str, Any], t_min: float = 0.0,
+                    tolerance: float = 5e-3) -> dict[str, Any]:
+    """Headline numbers of a local certificate (`certify_local`'s dict) for the impacts that
+    start at or after `t_min` (the reported ones, after the run-up); the whole list is kept.
+    `holds_<tolerance>` is true when every reported impact's coupling error is within it."""
+    rep = [i for i in local["impacts"] if i["start"] >= t_min]
+    rel = np.array([abs(i["error"]) / max(abs(i["reference"]), 1e-300) for i in rep])
+    replay = np.array([abs(i["peak"] - i["run_peak"]) / max(abs(i["run_peak"]), 1e-300)
+                       for i in rep])
+    out = {"signal": local["signal"], "method": local["method"], "n_peaks": len(rep),
+           "max_abs_error": max((abs(i["error"]) for i in rep), default=float("nan")),
+           "max_rel_error": float(rel.max()) if rel.size else float("nan"),
+           "mean_rel_error": float(rel.mean()) if rel.size else float("nan"),
+           "max_rel_replay_difference": float(replay.max()) if replay.size else float("nan"),
+           "reference_wall_time": local["wall_time"],
+           "all_peaks": {"n_peaks": local["n_impacts"], "max_abs_error": local["max_abs_error"],
+                         "max_rel_error": local["max_rel_error"]},
+           "peaks": local["impacts"]}
+    out[f"holds_{100 * tolerance:g}%"] = bool(rel.size and rel.max() <= tolerance)
+    return out
+
+
+def summarise(system: SystemSpec, result: Result, signal: str, method: str = "local",
+              t_min: float = 0.0, progress: bool = False, tolerance: float = 5e-3
+              ) -> dict[str, Any]:
+    """The certificate of a run as reported beside its results: `method` "local" reads the
+    run's own local certificate (no re-run); a run that kept no states (not adaptive over
+    Co-Simulation FMUs) falls back to "doubling", the re-run at rtol/10 or half the step;
+    "reference" is strong coupling. Headline numbers for the pulses from `t_min` on (after the
+    run-up), the full list kept."""
+    if method == "local" and "local_certificate" in result.info:
+        return summarise_local(result.info["local_certificate"], t_min, tolerance)
+    method = "doubling" if method == "local" else method
+    if progress:  # the certificate's re-run has no progress bar of its own
+        what = ("strong-coupling reference" if method == "reference" else
+                "re-run at rtol/10" if system.algorithm == "adaptive" else "step-doubling re-run")
+        print(f"coupling-error certificate: {what} ...", file=sys.stderr, flush=True)
+    cert = certify(system, result, signal, method=method)
+    rep = [p for p in cert.peaks if p.time >= t_min]
+    err = np.array([abs(p.error) for p in rep])
+    rel = np.array([abs(p.error) / max(abs(p.reference), 1e-300) for p in rep])
+    out = {"signal": cert.signal, "method": cert.method, "n_peaks": len(rep),
+           "max_abs_error": float(err.max()) if err.size else float("nan"),
+           "max_rel_error": float(rel.max()) if rel.size else float("nan"),
+           "mean_rel_error": float(rel.mean()) if rel.size else float("nan"),
+           "unmatched": cert.unmatched, "reference_wall_time": cert.reference_wall_time,
+           "all_peaks": {"n_peaks": cert.n_peaks, "max_abs_error": cert.max_abs_error,
+                         "max_rel_error": cert.max_rel_error},
+           "peaks": [asdict(p) for p in cert.peaks]}
+    out[f"holds_{100 * tolerance:g}%"] = bool(rel.size and out["unmatched"] == 0
+                                             and rel.max() <= tolerance)
+    return out
