@@ -61,6 +61,7 @@ presets:
     bolted:
       fmu: fmus/BoltedJoint.fmu
       description: M10 bolted joint (VDI 2230), tightened until 25 kN preload
+      rig: bolted_joint           # bundles of this rig (impact-measurement/1 `rig`) run here
       duration: 1.5
       stop_when: joint.preload >= 25 kN
       signals:
@@ -71,6 +72,7 @@ presets:
     bar:
       fmu: fmus/HopkinsonBar.fmu
       description: Hopkinson measuring bar, the Table 1 test (1 s)
+      rig: hopkinson_bar
       duration: 1.0
       signals:
         torque: joint.measured_torque

@@ -3,16 +3,15 @@ through the paper's measurement chain (5th-order Bessel 20 kHz, 50 kHz sampling,
 
 from __future__ import annotations
 
-import numpy as np
 import pandas as pd
 import yaml
 
 from impactsim.calibration.config import CalibrationConfig
 from impactsim.calibration.engine import FmuEngine
 from impactsim.calibration.execution import Runner
-from impactsim.calibration.features import MeasurementChain
 from impactsim.calibration.reference import bundle_targets
 from impactsim.calibration.steps import calibrate
+from impactsim.measurement.chain import MeasurementChain
 
 DURATION, SETTLE = 0.32, 0.12
 TRUTH = {"socket.k": 16500.0, "motor.d_m": 1.27e-3}
@@ -43,12 +42,12 @@ def test_recovers_two_parameters_within_their_confidence_intervals(tmp_path):
     """One simulated truth, four measured records of it (independent sensor-noise draws). A 95 %
     interval per parameter covers both true values in about 90 % of records: at least 3 of 4
     must (probability 0.95 if the intervals are honest, 0.3 if they cover half as often)."""
-    chain = MeasurementChain(sample_rate_hz=50e3, cutoff_hz=20e3, order=5, noise_rel=0.01)
+    chain = MeasurementChain(sample_rate_hz=50e3, noise=0.01)  # the paper's Bessel, 5th order, 20 kHz
     engine = FmuEngine(output_interval=1e-5, t_settle=SETTLE, measurement=chain)
     raw = engine.simulate(TRUTH, "medium", DURATION, None, ["measured_torque"])
     covered = []
     for draw in NOISE_DRAWS:
-        t, y = chain.apply(raw["time"], raw["measured_torque"], np.random.default_rng(draw))
+        t, y = chain.apply(raw["time"], raw["measured_torque"], draw)
         speed, targets = bundle_targets(_bundle(tmp_path / f"hb_medium_{draw}", t, y), t_min=SETTLE)
         assert speed == "medium" and {x.name for x in targets} >= {"peak_mean", "width_mean", "interval_mean"}
         with Runner(engine, scheduler="sync", progress=False) as runner:

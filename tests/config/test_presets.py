@@ -105,3 +105,23 @@ def test_speed_levels_are_the_system_files_in_rev_per_min(tmp_path) -> None:
     assert old in text
     (tmp_path / "system.yaml").write_text(text.replace(old, "    unit: rad/s\n    levels: {slow: 1000}"))
     assert speed_levels(tmp_path / "system.yaml") == {"slow": pytest.approx(1000 * 60 / (2 * math.pi))}
+
+
+def test_the_system_file_says_which_joint_a_bundle_s_rig_runs_on(tmp_path) -> None:
+    """`presets.joint.<name>.rig`: the bar is the Hopkinson bar, the bolted preset the bolted
+    joint; a second preset claiming a rig is refused at its key, and a rig no preset is names
+    the file (diagnosis.simulation.rig_joint)."""
+    from impactsim.config.presets import rig_joints
+    from impactsim.diagnosis.simulation import SimulationError, rig_joint
+
+    assert rig_joints() == {"bolted_joint": "bolted", "hopkinson_bar": "bar"}
+    text = (REPO_ROOT / "configs" / "system.yaml").read_text()
+    twice = tmp_path / "twice.yaml"
+    twice.write_text(text.replace("      description: ISO 5393 hard joint",
+                                  "      rig: hopkinson_bar\n      description: ISO 5393 hard joint"))
+    with pytest.raises(ConfigError, match=r"presets\.joint\.hard\.rig.*already the joint preset 'bar'"):
+        rig_joints(twice)
+    none = tmp_path / "none.yaml"
+    none.write_text(text.replace("      rig: hopkinson_bar\n", ""))
+    with pytest.raises(SimulationError, match=r"none\.yaml: no joint preset is rig 'hopkinson_bar'"):
+        rig_joint("hopkinson_bar", none)

@@ -71,3 +71,28 @@ def test_bad_arguments() -> None:
     with pytest.raises(ValueError, match="kind"):
         measurement_chain(t, {"y": np.zeros(11)}, 5e4,
                           filter={"kind": "butter", "order": 2, "cutoff_hz": 1e3})
+
+
+def test_noise_floor_recovers_white_noise_under_a_pulse_train() -> None:
+    """A 50 kHz record: half-sine pulses of 300 N·m, 1 ms long every 25 ms (4 % of the samples,
+    as on the bar), plus white noise of 0.8 N·m: the floor is the noise, not the pulses."""
+    from impactsim.measurement.chain import noise_floor
+
+    t = np.arange(0.0, 1.0, 2e-5)
+    phase = np.mod(t, 0.025)
+    y = np.where(phase < 1e-3, 300.0 * np.sin(np.pi * phase / 1e-3), 0.0)
+    noisy = y + np.random.default_rng(3).normal(0.0, 0.8, t.size)
+    assert noise_floor(noisy) == pytest.approx(0.8, rel=0.05)
+    assert noise_floor(y) < 0.05  # the pulses alone are not noise
+
+
+def test_the_chain_object_is_the_chain_function() -> None:
+    """MeasurementChain (the calibration's) gives measurement_chain's samples, bit for bit."""
+    from impactsim.measurement.chain import MeasurementChain
+
+    t = np.linspace(0.0, 0.01, 4001)
+    y = np.sin(2 * np.pi * 3000 * t) ** 8 * 200.0
+    ts, ys = MeasurementChain(50e3, noise_abs=0.5).apply(t, y, seed=4)
+    tr, yr = measurement_chain(t, {"torque_Nm": y}, 50e3, noise_abs={"torque_Nm": 0.5}, seed=4)
+    np.testing.assert_array_equal(ts, tr)
+    np.testing.assert_array_equal(ys, yr["torque_Nm"])

@@ -9,7 +9,7 @@ from ..lazy import exports
 _WHERE = {"CalibrationConfig": "config", "ConfigError": "config", "load_config": "config",
           "Engine": "engine", "EngineError": "engine", "FmuEngine": "engine",
           "Evaluation": "execution", "Runner": "execution", "Task": "execution",
-          "MeasurementChain": "features", "Target": "reference", "bundle_targets": "reference",
+          "Target": "reference", "bundle_targets": "reference",
           "load_table1": "reference", "table1_targets": "reference",
           "CalibrationResult": "steps", "calibrate": "steps", "signature": "steps"}
 __all__ = sorted(_WHERE)

@@ -23,12 +23,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..config.presets import DEFAULT_SYSTEM, rig_joints
 from ..measurement.peaks import is_peaks_bundle, read_peaks
 from .config import CalibrationConfig, load_config
 from .execution import Runner
-from .features import MeasurementChain
 from .problem import ParamSpec
-from .reference import ReferenceError, bundle_targets, read_signals
+from .reference import ReferenceError, bundle_chain, bundle_targets, read_signals
 from .steps import calibrate
 
 # the base parameters a diagnosis fits: impact contact (3a-3c), spring preload and the motor's
@@ -104,7 +104,8 @@ def diagnosis_config(parameters: Sequence[str] = DEFAULT_PARAMETERS, *, base: Ca
     raw["runs"] = {**raw["runs"], "duration": duration, "monte_carlo_runs": 1}
     # the engine the diagnosis simulates with (diagnosis/simulation.py), on the bar: its base
     # calibration fits a Hopkinson-bar bundle
-    raw["engine"] = {**raw["engine"], "kind": engine, "joint": "bar", "system": system}
+    raw["engine"] = {**raw["engine"], "kind": engine, "system": system,
+                     "joint": rig_joints(system or DEFAULT_SYSTEM)["hopkinson_bar"]}
     return CalibrationConfig.model_validate(raw)
 
 
@@ -144,11 +145,8 @@ def calibrate_bundles(bundles: Mapping[str, Path], *, parameters: Sequence[str] 
         raise ReferenceError(f"no Hopkinson-bar bundle among {list(bundles)}: nothing to calibrate on")
     cfg = diagnosis_config(parameters, base=config, max_nfev=max_nfev, duration=duration,
                            engine=engine, system=system)
-    meta = _meta(bundles[name])
     speed, targets = bundle_targets(bundles[name], t_min=cfg.engine.t_settle)
-    filt = meta.get("filter") or {}
-    chain = MeasurementChain(sample_rate_hz=float(meta["sample_rate_hz"]),
-                             cutoff_hz=filt.get("cutoff_hz"), order=int(filt.get("order", 5)))
+    chain = bundle_chain(bundles[name])
     eng = cfg.make_engine()
     eng = dataclasses.replace(eng, measurement=chain, **({"fmu": fmu} if fmu else {}))
     with Runner(eng, scheduler=scheduler, workers=workers, progress=progress) as runner:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -87,19 +88,21 @@ def _calibrate(args: argparse.Namespace) -> int:
     from ..atomic import write_text
     from .certificate import certificate_line, final_certificates
     from .execution import Runner, _json_safe
-    from .reference import bundle_targets, table1_targets
+    from .reference import bundle_chain, bundle_targets, table1_targets
     from .steps import calibrate, signature
 
     cfg = _config(args)
-    if args.bundle:
+    engine = cfg.make_engine()
+    if args.bundle:  # the simulated torque goes through the bundle's measurement chain
         speed, targets = bundle_targets(args.bundle, t_min=cfg.engine.t_settle)
+        engine = dataclasses.replace(engine, measurement=bundle_chain(args.bundle))
     else:
         speed, targets = args.speed, table1_targets(args.speed)
     args.out.mkdir(parents=True, exist_ok=True)
     ck = args.out / f"checkpoint_{speed}.json"
     if args.fresh:
         ck.unlink(missing_ok=True)
-    with Runner(cfg.make_engine(), checkpoint=ck,
+    with Runner(engine, checkpoint=ck,
                 scheduler=args.scheduler, workers=args.workers, progress=not args.no_progress,
                 signature=signature(cfg, targets, speed), resume=args.resume) as runner:
         res = calibrate(cfg, targets, speed, runner)

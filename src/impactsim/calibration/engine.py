@@ -23,9 +23,10 @@ import pandas as pd
 from ..config.presets import speed_levels
 from ..cs_recording import StopAt, extracted, record_cs
 from ..master.spec import split_ref
+from ..measurement.chain import MeasurementChain
 from ..paths import FMUS
 from ..pulses import detect_pulses
-from .features import MeasurementChain, main_impacts, state_features
+from .features import main_impacts, state_features
 
 # the combined FMUs' names of parameters that the system's FMUs name otherwise: the rig's drive
 # inertia (bar end, bolt head) is the joint FMU's J_drive
@@ -86,8 +87,8 @@ class EngineBase(ABC):
         res = self.simulate(params, speed, duration, seed, outs)
         t, tau = res["time"], res[self.torque_output]
         if self.measurement is not None:
-            rng = np.random.default_rng(7919 if seed is None else seed + 7919)  # reproducible noise
-            t, tau = self.measurement.apply(t, tau, rng)
+            # reproducible noise, independent of the run's own scatter draws
+            t, tau = self.measurement.apply(t, tau, 7919 if seed is None else seed + 7919)
         pulses = detect_pulses(t, tau, t_min=self.t_settle)
         pulses["main"] = pulses.index.isin(main_impacts(pulses).index)
         feats = state_features(res, pulses, self.t_settle)

@@ -4,11 +4,8 @@ that tie each feature to the C&C² state and key element it comes from."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pandas as pd
-from scipy import signal
 
 from ..pulses import MAIN_FRACTION, MAIN_QUANTILE, is_main
 
@@ -25,31 +22,6 @@ FEATURE_STATES: dict[str, tuple[str, ...]] = {
     "top_contact_mean": ("6a",),
     "impact_rate": ("1", "2", "5", "6a", "6b"),
 }
-
-
-@dataclass(frozen=True)
-class MeasurementChain:
-    """What the rig did to the torque: causal Bessel low-pass (paper: 5th order, 20 kHz),
-    sampling at `sample_rate_hz` (50 kHz on the bar), relative Gaussian noise."""
-    sample_rate_hz: float = 50e3
-    cutoff_hz: float | None = 20e3
-    order: int = 5
-    noise_rel: float = 0.0
-
-    def apply(self, t: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        t = np.asarray(t, float)
-        y = np.asarray(y, float)
-        fs_in = 1.0 / float(np.median(np.diff(t)))
-        if self.cutoff_hz is not None:
-            sos = signal.bessel(self.order, self.cutoff_hz, btype="low", output="sos", norm="phase",
-                                fs=fs_in)
-            y = signal.sosfilt(sos, y)
-        ts = np.arange(t[0], t[-1], 1.0 / self.sample_rate_hz)
-        ys = np.interp(ts, t, y)
-        if self.noise_rel > 0:
-            scale = self.noise_rel * max(float(np.max(np.abs(ys))), 1e-12)
-            ys = ys + rng.normal(0.0, scale, ys.size)
-        return ts, ys
 
 
 def main_impacts(pulses: pd.DataFrame, rel: float = MAIN_FRACTION,

@@ -17,6 +17,7 @@ from pydantic import BaseModel, Field
 from ..config.errors import ConfigError as SchemaError
 from ..config.schema import load_yaml_model
 from ..measurement import read_bundle
+from ..measurement.chain import MeasurementChain, noise_floor
 from ..measurement.peaks import is_peaks_bundle, read_peaks
 from ..paths import CONFIGS
 from ..pulses import detect_pulses
@@ -99,6 +100,18 @@ def read_signals(bundle: Path) -> tuple[dict, pd.DataFrame]:
     input)."""
     b = read_bundle(Path(bundle))
     return b.meta.model_dump(), b.data
+
+
+def bundle_chain(bundle: Path) -> MeasurementChain | None:
+    """The measurement chain the bundle's torque went through, for the simulated torque: its
+    sample rate and filter, and its own noise floor (measurement.noise_floor of torque_Nm).
+    None for a peak-statistics bundle (its maxima are compared, not a signal)."""
+    if is_peaks_bundle(Path(bundle)):
+        return None
+    b = read_bundle(Path(bundle))
+    return MeasurementChain(sample_rate_hz=float(b.meta.sample_rate_hz),
+                            filter=b.meta.filter.model_dump() if b.meta.filter else None,
+                            noise_abs=noise_floor(b.data["torque_Nm"].to_numpy(float)))
 
 
 def bundle_pulses(bundle: Path, *, t_min: float = 0.0) -> tuple[dict, pd.DataFrame]:

@@ -21,6 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..atomic import save_figure, write_text  # noqa: E402
+from ..config.presets import DEFAULT_SYSTEM, rig_joints  # noqa: E402
 from ..paths import FMUS, RESULTS  # noqa: E402
 from .certificate import certificate_line, final_certificates  # noqa: E402
 from .config import CalibrationConfig  # noqa: E402
@@ -78,7 +79,8 @@ def bolted_joint(values: dict[str, float], out: Path, duration: float = 0.8,
     system file), or HammerOnBoltedJoint.fmu with an `fmu` engine."""
     eng: FmuEngine | MasterEngine
     if cfg is not None and cfg.engine.kind == "master":
-        eng = MasterEngine(system=cfg.engine.system, joint="bolted", t_settle=0.0)
+        joint = rig_joints(cfg.engine.system or DEFAULT_SYSTEM)["bolted_joint"]
+        eng = MasterEngine(system=cfg.engine.system, joint=joint, t_settle=0.0)
     else:
         eng = FmuEngine(fmu=FMUS / "HammerOnBoltedJoint.fmu", t_settle=0.0)
     known = eng.parameters()

@@ -59,6 +59,21 @@ def speed_levels(system_file: Path = DEFAULT_SYSTEM) -> dict[str, float]:
     return {k: float(units.convert(v, sp.unit, "rev/min")) for k, v in sp.levels.items()}
 
 
+def rig_joints(system_file: Path = DEFAULT_SYSTEM) -> dict[str, str]:
+    """Measurement rig (a bundle's `rig`) -> the joint preset of the system file that is that
+    rig (`presets.joint.<name>.rig`): the one definition of which joint a bundle runs on."""
+    doc = read_yaml(Path(system_file))
+    out: dict[str, str] = {}
+    for name, p in parse_doc(doc, SystemFile).presets.joint.items():
+        if p.rig is None:
+            continue
+        if p.rig in out:
+            raise doc.error(("presets", "joint", name, "rig"), f"rig {p.rig!r} is already the "
+                            f"joint preset {out[p.rig]!r}: one preset per rig")
+        out[p.rig] = name
+    return out
+
+
 def joint_choice(doc: YamlDoc, cfg: SystemFile, joint: str | None) -> JointChoice | None:
     """The joint instance's FMU: a JOINT preset name or an FMU path (argument wins over file)."""
     written = cfg.fmus.get("joint")

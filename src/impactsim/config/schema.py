@@ -45,6 +45,8 @@ class SpeedPresets(Strict):
 class JointPreset(Strict):
     fmu: str
     description: str = ""
+    rig: str | None = Field(None, description="the measurement rig this joint is (a bundle's "
+                            "`rig`: hopkinson_bar, bolted_joint), so bundles of it run this preset")
     duration: float | None = Field(None, gt=0)
     stop_when: str | None = Field(None, description="'instance.var >= value [unit]'")
     signals: dict[str, str] = Field(default_factory=dict)

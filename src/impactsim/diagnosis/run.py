@@ -11,11 +11,11 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
 from ..measurement.case import Case
+from ..measurement.chain import noise_floor
 from ..measurement.peaks import PeaksBundle
 from . import report
 from .candidates import CandidateFits
@@ -65,22 +65,13 @@ def _simulated_meta(b: object) -> object:
 
 
 def noise_levels(case: Case) -> dict[str, dict[str, float]]:
-    """Sensor noise standard deviation of each measured signal [its unit], from first differences
-    (robust: 1.4826 MAD / sqrt 2; the examples' noise is white after the filter, lag-1
-    autocorrelation < 0.05), so simulated signals get the same noise floor."""
-    out = {}
+    """Sensor noise standard deviation of each measured signal [its unit]
+    (measurement.noise_floor), so simulated signals get the same noise floor."""
+    out: dict[str, dict[str, float]] = {}
     for name, b in case.bundles.items():
-        lv: dict[str, float] = {}
-        if isinstance(b, PeaksBundle):  # no signals: the statistics are of the maxima
-            out[name] = lv
-            continue
-        for c in SIGNALS:
-            if c in b.data.columns:
-                y = b.data[c].to_numpy()
-                d = np.diff(y)
-                sigma = 1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2)
-                lv[c] = float(sigma)
-        out[name] = lv
+        # a peak-statistics bundle has no signals: its statistics are of the maxima
+        out[name] = {} if isinstance(b, PeaksBundle) else {
+            c: noise_floor(b.data[c].to_numpy()) for c in SIGNALS if c in b.data.columns}
     return out
 
 

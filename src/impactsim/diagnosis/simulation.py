@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config.presets import speed_levels
+from ..config.presets import DEFAULT_SYSTEM, rig_joints, speed_levels
 from ..cs_recording import StopAt, extracted, record_cs
 from ..measurement import Bundle
 from ..measurement.peaks import PeaksBundle
@@ -31,8 +31,6 @@ RTOL = 1e-8
 ENGINES = ("master", "fmu")
 DEFAULT_ENGINE = "fmu"
 RIG_FMU = {"hopkinson_bar": "HammerOnBar.fmu", "bolted_joint": "HammerOnBoltedJoint.fmu"}
-# rig -> the joint preset of the system configuration that is that rig
-RIG_JOINT = {"hopkinson_bar": "bar", "bolted_joint": "bolted"}
 # the simulated record of a peak-statistics bundle, which has no record of its own: about 30-40
 # main impacts at every power level after the run-up
 PEAKS_RECORD_S = 1.0
@@ -52,6 +50,16 @@ def rtol_error(rtol: float) -> str | None:
     return None
 
 
+def rig_joint(rig: str, system: Path | None = None) -> str:
+    """The joint preset that is a bundle's rig, as the system file says (`presets.joint.<name>.rig`,
+    config.presets.rig_joints)."""
+    joints = rig_joints(system or DEFAULT_SYSTEM)
+    if rig not in joints:
+        raise SimulationError(f"{system or DEFAULT_SYSTEM}: no joint preset is rig {rig!r} (give one "
+                              f"`rig: {rig}` under presets.joint); rigs there: {sorted(joints)}")
+    return joints[rig]
+
+
 def fmu_defaults(rig: str, fmu_dir: Path | None = None, engine: str = DEFAULT_ENGINE
                  ) -> dict[str, float]:
     """Start values of the numeric parameters of a rig's FMU (engine "master": of the system's
@@ -60,8 +68,8 @@ def fmu_defaults(rig: str, fmu_dir: Path | None = None, engine: str = DEFAULT_EN
         from ..calibration.engine import EngineError, MasterEngine
 
         try:
-            values = MasterEngine(joint=RIG_JOINT[rig]).parameters()
-        except EngineError:
+            values = MasterEngine(joint=rig_joint(rig)).parameters()
+        except (EngineError, SimulationError):
             return {}
         return {k: float(v) for k, v in values.items() if not isinstance(v, bool)}
     path = (fmu_dir or FMUS) / RIG_FMU[rig]
@@ -136,7 +144,7 @@ class FmuSimulator:
         if run.stop_preload_N is not None and "preload_N" in outs:
             stop = StopAt(outs["preload_N"], run.stop_preload_N, run.stop_margin_s)
         if self.engine == "master":
-            label, (time, res) = f"the system ({RIG_JOINT[run.rig]})", self._system_run(
+            label, (time, res) = f"the system ({self._engine(run.rig).joint})", self._system_run(
                 bundle, params, extra, list(outs.values()), stop)
         else:
             label, (time, res) = RIG_FMU[run.rig], self._fmu_run(bundle, params, extra,
@@ -170,7 +178,7 @@ class FmuSimulator:
         eng = self._engines.get(rig)
         if eng is None:
             eng = self._engines[rig] = MasterEngine(
-                system=self.system, joint=RIG_JOINT[rig], t_settle=0.0,
+                system=self.system, joint=rig_joint(rig, self.system), t_settle=0.0,
                 output_interval=self.output_interval, rtol=self.rtol)
         return eng
 

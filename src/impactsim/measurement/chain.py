@@ -19,12 +19,26 @@ picking samples after the low-pass is exactly what a DAQ behind an analog anti-n
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import signal as sps
 
 DEFAULT_FILTER = {"kind": "bessel", "order": 5, "cutoff_hz": 20000.0}
 MIN_INTERNAL_RATE_HZ = 1.0e6
+# a rig's sensor noise [signal unit] from the record itself: 1.4826 MAD of the first differences
+# over sqrt 2, robust to the pulses (a few percent of the samples); exact for white noise
+MAD_TO_SIGMA = 1.4826
+
+
+def noise_floor(y: np.ndarray) -> float:
+    """The standard deviation of a recorded signal's white sensor noise, from its first
+    differences (the pulses are a few percent of the samples and do not move the median; the
+    example bundles' noise is white after the filter, lag-1 autocorrelation < 0.05)."""
+    d = np.diff(np.asarray(y, dtype=float))
+    if d.size == 0:
+        return 0.0
+    return float(MAD_TO_SIGMA * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0))
 
 
 def bessel_group_delay(order: int, cutoff_hz: float) -> float:
@@ -100,3 +114,22 @@ def measurement_chain(t: np.ndarray, signals: Mapping[str, np.ndarray], sample_r
             ys += rng.normal(0.0, sigma, ys.size)
         out[name] = ys
     return t_int[::m].copy(), out
+
+
+@dataclass(frozen=True)
+class MeasurementChain:
+    """One rig's chain for one signal, as settings: `measurement_chain` with the bundle's sample
+    rate and filter and its measured noise floor `noise_abs` [signal unit] (or a relative
+    `noise`), so a simulated signal is compared with the measured one alike."""
+
+    sample_rate_hz: float
+    filter: Mapping | None = field(default_factory=lambda: dict(DEFAULT_FILTER))
+    noise: float = 0.0
+    noise_abs: float | None = None
+
+    def apply(self, t: np.ndarray, y: np.ndarray, seed: int | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """(sample times, the signal after filter, sampling and noise)."""
+        ts, out = measurement_chain(t, {"y": y}, self.sample_rate_hz, self.filter, self.noise, seed,
+                                    noise_abs=None if self.noise_abs is None else {"y": self.noise_abs})
+        return ts, out["y"]
