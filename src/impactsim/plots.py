@@ -1,11 +1,10 @@
 """PNG figures of a run (matplotlib, Agg backend): torque pulses with the C&C² states shaded,
-hammer speed and axial travel, preload and thread torque of the bolted joint; an HTML page
-with the summary, the figures and the per-cycle state table."""
+hammer speed and axial travel, preload and thread torque of the bolted joint. `drawing.py`
+draws them in worker processes; `run_page.py` puts them on the run's HTML page."""
 
 from __future__ import annotations
 
-import html
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 
 import matplotlib
@@ -17,7 +16,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from .atomic import save_figure, write_text  # noqa: E402
+from .atomic import save_figure  # noqa: E402
 from .states import STATES  # noqa: E402
 
 COLORS = {"1": "#a6cee3", "2": "#1f78b4", "3a": "#fdbf6f", "3b": "#ff7f00", "3c": "#e31a1c",
@@ -170,17 +169,3 @@ def plot_joint(path: Path, df: pd.DataFrame, signals: Mapping[str, str],
         ax.grid(alpha=0.3)
     fig.tight_layout()
     return save_figure(fig, path, dpi=110)
-
-
-def write_report(path: Path, title: str, summary: str, images: Sequence[str],
-                 cycles: pd.DataFrame) -> Path:
-    """A self-contained page next to the figures (linked by relative name)."""
-    table = cycles.to_html(index=False, float_format=lambda x: f"{x:.5g}", border=0)
-    figs = "\n".join(f'<p><img src="{html.escape(name)}" style="max-width:100%"></p>'
-                      for name in images)
-    page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
-            f"</title><style>body{{font-family:sans-serif;margin:2em}} td,th{{padding:0 .6em;"
-            f"text-align:right}}</style></head><body><h1>{html.escape(title)}</h1>"
-            f"<pre>{html.escape(summary)}</pre>{figs}<h2>C&amp;C² states per impact cycle "
-            f"[s]</h2>{table}</body></html>\n")
-    return write_text(path, page)

@@ -14,6 +14,7 @@ import math
 import time
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, get_args
@@ -22,9 +23,11 @@ import numpy as np
 import pandas as pd
 
 from . import runs
+from .drawing import Drawing
 from .master.certificate import summarise as summarise_certificate
 from .master.spec import Algorithm
 from .pulses import detect_pulses
+from .run_page import write_report
 from .states import classify, jaw_parameters, state_durations
 
 JAW_ANGLE = "jaws.e"  # recorded so the classifier need not rebuild the jaw angle
@@ -291,12 +294,13 @@ def simulate(speed: str | None = None, joint: str | None = None, *, out_dir: Pat
     context = {"speed": speed, "joint": joint, "overrides": dict(overrides or {}),
                "config": cfg.meta, "fmu_sha256": fmu_hashes}
     try:
-        with runs.open_run(out_dir, run_id, context) as rd:
+        with runs.open_run(out_dir, run_id, context) as rd, \
+                (Drawing() if plots else nullcontext()) as drawing:
             local = (LocalCheck(signals["torque"], threshold=PULSE_THRESHOLD)
                      if cert_method == "local" else None)
             result = run(spec, progress=progress, local=local)
-            summary = _write(rd, cfg, spec, signals, result, cert_method, fmu_hashes, csv, plots,
-                             speed, joint, wall0, progress)
+            summary = _write(rd, cfg, spec, signals, result, cert_method, fmu_hashes, csv,
+                             drawing, speed, joint, wall0, progress)
     except CoSimulationError as e:
         raise SimulationFailed(f"simulation {speed}/{joint} failed: {e}; no results written, "
                                f"error recorded in {Path(out_dir) / runs.FAILED / run_id}.json"
@@ -308,10 +312,10 @@ def simulate(speed: str | None = None, joint: str | None = None, *, out_dir: Pat
 
 
 def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result: Any,
-           cert_method: str, fmu_hashes: dict[str, str], csv: bool, plots: bool, speed: str,
-           joint: str, wall0: float, progress: bool) -> RunSummary:
-    from . import plots as plotting
-
+           cert_method: str, fmu_hashes: dict[str, str], csv: bool, drawing: Drawing | None,
+           speed: str, joint: str, wall0: float, progress: bool) -> RunSummary:
+    """Tables, figures (`drawing`: None for none), certificate, summary and metadata of the
+    finished run."""
     df = result.to_dataframe()
     hammer = signals["jaw_torque"].split(".", 1)[0]
     jaw = jaw_parameters(spec.fmus[hammer], spec.parameters.get(hammer, {}))
@@ -335,7 +339,7 @@ def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result
         pending = pool.submit(summarise_certificate, spec, result, signals["torque"], cert_method,
                               t_hammer, progress)
         _write_tables_and_figures(rd, spec, signals, df, labels, pulses, cycles, jaw, hammer,
-                                  csv, plots, target, time_to)
+                                  csv, drawing, target, time_to)
         certificate = pending.result()
     summary = RunSummary(
         run_id=rd.run_id, run_dir=rd.final, speed=speed, joint=joint,
@@ -346,10 +350,10 @@ def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result
         certificate_wall_time=float(certificate["reference_wall_time"]),
         time_to_target=time_to, target=target,
         certificate={k: v for k, v in certificate.items() if k != "peaks"}, **stats)
-    if plots:
-        rd.add(plotting.write_report(rd.path / "report.html", f"impactsim run {rd.run_id}",
-                                     summary.format(), [f for f in rd.files if f.endswith(".png")],
-                                     cycles).name)
+    if drawing is not None:
+        rd.add(write_report(rd.path / "report.html", f"impactsim run {rd.run_id}",
+                            summary.format(), [f for f in rd.files if f.endswith(".png")],
+                            cycles).name)
     runs.finish(rd, {
         "summary": summary.to_json(),
         "config": cfg.meta,
@@ -374,20 +378,24 @@ def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result
 def _write_tables_and_figures(rd: runs.RunDir, spec: Any, signals: dict[str, str],
                               df: pd.DataFrame, labels: pd.DataFrame, pulses: pd.DataFrame,
                               cycles: pd.DataFrame, jaw: dict[str, float], hammer: str, csv: bool,
-                              plots: bool, target: float | None, time_to: float | None) -> None:
-    """The run's tables (Parquet, optionally CSV) and PNG figures into the run folder."""
-    from . import plots as plotting
-
+                              drawing: Drawing | None, target: float | None,
+                              time_to: float | None) -> None:
+    """The run's tables (Parquet, optionally CSV) and PNG figures into the run folder: the
+    figures are drawn in `drawing`'s processes while the tables are written here."""
+    figures = []
+    if drawing is not None:
+        ratio = jaw_parameters(spec.fmus[hammer], spec.parameters.get(hammer, {}),
+                               names=("gear.ratio",)).get("gear.ratio")
+        figures.append(drawing.draw("plot_torque", rd.path / "torque_states.png", df, signals,
+                                    labels, pulses))
+        figures.append(drawing.draw("plot_hammer", rd.path / "hammer.png", df, signals, labels,
+                                    jaw_height=jaw["jaws.h"], gear_ratio=ratio))
+        if "preload" in signals:
+            figures.append(drawing.draw("plot_joint", rd.path / "joint.png", df, signals, target,
+                                        time_to))
     series = pd.concat([df, labels.reset_index(drop=True)], axis=1)
     rd.add(*runs.write_table(rd.path, "timeseries", series, csv))
     rd.add(*runs.write_table(rd.path, "pulses", pulses, csv))
     rd.add(*runs.write_table(rd.path, "cycles", cycles, csv))
-    if plots:
-        rd.add(plotting.plot_torque(rd.path / "torque_states.png", df, signals, labels,
-                                    pulses).name)
-        ratio = jaw_parameters(spec.fmus[hammer], spec.parameters.get(hammer, {}),
-                               names=("gear.ratio",)).get("gear.ratio")
-        rd.add(plotting.plot_hammer(rd.path / "hammer.png", df, signals, labels,
-                                    jaw_height=jaw["jaws.h"], gear_ratio=ratio).name)
-        if "preload" in signals:
-            rd.add(plotting.plot_joint(rd.path / "joint.png", df, signals, target, time_to).name)
+    for f in figures:
+        rd.add(f.result().name)
