@@ -8,6 +8,7 @@ import json
 import sys
 from pathlib import Path
 
+from ..cluster import add_cluster_options
 from ..paths import RESULTS
 from .protocols import PROTOCOLS
 
@@ -31,9 +32,7 @@ def _common(p: argparse.ArgumentParser) -> None:
                    "file's engine.system, else configs/system.yaml)")
     p.add_argument("--joint", help="the rig: a joint preset (bar, ...) or any joint FMU's path "
                    "(default: the calibration file's engine.joint, bar)")
-    p.add_argument("--scheduler", default="local",
-                   help="Dask scheduler address (tcp://host:port); default: a LocalCluster")
-    p.add_argument("--workers", type=int, default=2, help="LocalCluster workers")
+    add_cluster_options(p)
     p.add_argument("--resume", action="store_true",
                    help="continue from the checkpoint (a finished one is replayed without simulating)")
     p.add_argument("--fresh", action="store_true", help="delete an existing checkpoint and start over")

@@ -23,6 +23,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..atomic import write_text
+from ..cluster import Cluster
 from .engine import Engine
 from .features import main_impacts
 
@@ -120,8 +121,7 @@ class Runner:
         self.cache: dict[str, Evaluation] = {}
         self.batches = 0
         self.simulated = 0
-        self._client: Any = None
-        self._cluster: Any = None
+        self._cluster = Cluster(scheduler, workers)
         if self.checkpoint and self.checkpoint.exists():
             if not resume:
                 raise CheckpointError(f"{self.checkpoint} exists: pass --resume to continue it or "
@@ -152,28 +152,8 @@ class Runner:
                 "evaluations": {k: _json_safe(asdict(v)) for k, v in self.cache.items()}}
         write_text(self.checkpoint, json.dumps(data))
 
-    def _ensure_client(self) -> Any:
-        if self._client is not None or self.scheduler == "sync":
-            return self._client
-        import dask
-        from distributed import Client, LocalCluster
-
-        # a worker killed by a crashing FMU: reschedule once, then report the task as failed
-        dask.config.set({"distributed.scheduler.allowed-failures": 1})
-        if self.scheduler in ("local", "threads"):
-            self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
-                                         processes=self.scheduler == "local", dashboard_address=":0")
-            self._client = Client(self._cluster)
-        else:
-            self._client = Client(self.scheduler)
-        return self._client
-
     def close(self) -> None:
-        if self._client is not None:
-            self._client.close()
-        if self._cluster is not None:
-            self._cluster.close()
-        self._client = self._cluster = None
+        self._cluster.close()
 
     def __enter__(self) -> Runner:
         return self
@@ -189,7 +169,7 @@ class Runner:
                 todo.setdefault(t.key, t)
         if todo:
             bar = tqdm(total=len(todo), desc=desc, disable=not self.progress, leave=False)
-            client = self._ensure_client()
+            client = self._cluster.client
             if client is None:
                 for k, t in todo.items():
                     self.cache[k] = evaluate_task(self.engine, t, self.retries)

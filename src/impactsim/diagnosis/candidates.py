@@ -5,13 +5,14 @@ decided here; which candidate wins is ranking.py's."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import pandas as pd
 from tqdm import tqdm
 
+from ..cluster import Cluster
 from ..measurement.bundle import BundleMeta
 from ..measurement.case import Case
 from .checkpoint import Checkpoint
@@ -179,17 +180,55 @@ class CandidateFits:
         fit_on, _, prof, n_eval = self.plan(name)
         return n_eval * (len(fit_on) + 7 * len(prof) * len(self.case.calibrate))
 
-    def try_one(self, name: str) -> tuple[str, Fitted | str]:
-        """A candidate's fit, from the checkpoint if it was finished before."""
-        saved = self.ckpt.load(f"candidate_{name}")
-        if saved is None:
-            self.status.started(name)
+    def fit_all(self, names: list[str], cluster: Cluster) -> dict[str, Fitted | str]:
+        """Every candidate's fit (or why it failed), from the checkpoint where it was finished
+        before, the others on `cluster` (cluster.py), started in `names`' order, each
+        checkpointed here as it arrives. A candidate whose worker died twice (a crashing FMU)
+        fails alone."""
+        out: dict[str, Fitted | str] = {}
+        for name in names:
+            saved = self.ckpt.load(f"candidate_{name}")
+            if saved is not None:
+                out[name] = saved[1]
+        todo = [n for n in names if n not in out]
+        bar = tqdm(total=len(names), initial=len(out), desc="candidate effects",
+                   disable=not self.progress)
+        self.status.bar = None if bar.disable else bar
+        for name, result in self._fits(todo, cluster):
+            self.ckpt.save(f"candidate_{name}", (name, result))
+            out[name] = result
+            self.status.finished(name)
+            bar.update(1)
+        self.status.bar = None
+        bar.close()
+        return {n: out[n] for n in names}
+
+    def _fits(self, names: list[str], cluster: Cluster) -> Iterator[tuple[str, Fitted | str]]:
+        client = cluster.client
+        if client is None:
+            for n in names:
+                self.status.started(n)
+                yield self.fit_one(n)
+            return
+        from distributed import as_completed
+
+        shared = client.scatter(self, broadcast=True)  # the measured data go once per worker
+        futures = {client.submit(_fit_one, shared, n, key=f"candidate-{n}-{id(self)}", pure=False,
+                                 priority=len(names) - i): n for i, n in enumerate(names)}
+        # the workers take the candidates in `names`' order: the bar names those in flight
+        n_workers = len(client.scheduler_info().get("workers", {})) or cluster.workers
+        queued = list(names)
+        for n in queued[:n_workers]:
+            self.status.started(n)
+        del queued[:n_workers]
+        for fut in as_completed(futures):
+            name = futures[fut]
+            if queued:
+                self.status.started(queued.pop(0))
             try:
-                saved = self.fit_one(name)
-            finally:
-                self.status.finished(name)
-            self.ckpt.save(f"candidate_{name}", saved)
-        return saved
+                yield fut.result()
+            except Exception as e:  # noqa: BLE001 - the worker died (a crashing FMU) twice
+                yield name, f"{name}: fit failed: its worker died ({type(e).__name__}: {e})"
 
     def fit_one(self, name: str) -> tuple[str, Fitted | str]:
         eff = EFFECTS[name]
@@ -208,8 +247,17 @@ class CandidateFits:
         except (SimulationError, ValueError) as e:
             return name, f"{name}: fit failed: {e}"
 
+    def __getstate__(self) -> dict:
+        """What a worker needs: no checkpoint (the caller saves) and no progress bar."""
+        return {**self.__dict__, "ckpt": None, "progress": False}
+
     def holdout_of(self, name: str) -> Callable[[Mapping[str, float]], dict[str, Features]]:
         """The holdout prediction of candidate `name` at its own parameters `p` (stability.py)."""
         eff = EFFECTS[name]
         hold_on, _ = self.acting(set(eff.rigs) | self.refit_rigs, self.hold)
         return lambda p: self.holdout_run({**self.base_params, eff.flag: 1.0, **p}, hold_on)[1]
+
+
+def _fit_one(fits: CandidateFits, name: str) -> tuple[str, Fitted | str]:
+    """A worker's task: one candidate's fit."""
+    return fits.fit_one(name)

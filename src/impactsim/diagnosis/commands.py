@@ -7,6 +7,7 @@ import sys
 from functools import partial
 from pathlib import Path
 
+from ..cluster import add_cluster_options
 from ..errors import InputErrors
 from ..runs import record_failure
 from .effects import EFFECTS
@@ -39,8 +40,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                         "through the co-simulation master, as `impactsim simulate`; fmu: the rig's "
                         f"combined FMU (default {DEFAULT_ENGINE})")
     p.add_argument("--system", type=Path, help="--engine master: the system file (default "
-                   "configs/system.yaml); its joint presets bar and bolted are the rigs, so a joint "
-                   "FMU of your own goes in there")
+                   "configs/system.yaml); the joint preset whose `rig:` is a bundle's rig runs that "
+                   "bundle, so a joint FMU of your own goes in there")
+    add_cluster_options(p)
     p.add_argument("--boot", type=int, default=200, help="bootstrap replicates of the significance rule")
     p.add_argument("--no-stability", action="store_true",
                    help="skip the best candidate's holdout predicted again at its parameters changed by "
@@ -97,6 +99,7 @@ def _diagnose(args: argparse.Namespace) -> int:
                          engine=args.engine, system=args.system),
                      n_boot=args.boot, progress=not args.no_progress, simulator_factory=factory,
                      resume=args.resume, stability=not args.no_stability,
+                     scheduler=args.scheduler, workers=args.workers,
                      skip_bad_bundles=args.skip_bad_bundles)
     except (InputErrors, ReportError, CheckpointError, OSError) as e:
         record = failure_record(Path(args.out), e, vars(args))

@@ -21,6 +21,15 @@ class FitProgress:
         self.bar: Any = None
         self._lock = threading.Lock()
 
+    def __getstate__(self) -> dict:
+        """A worker's copy counts its own runs and shows no bar (a lock and a bar do not cross
+        processes)."""
+        return {"runs": self.runs, "active": list(self.active)}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__()
+        self.runs, self.active = state["runs"], state["active"]
+
     def counting(self, simulate: Simulate) -> Simulate:
         """`simulate`, counting the runs of every call: one per bundle, or one per replicate for
         a bundle simulated several times (its result is then a list)."""

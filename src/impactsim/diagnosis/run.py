@@ -14,6 +14,7 @@ from pathlib import Path
 import pandas as pd
 from tqdm import tqdm
 
+from ..cluster import Cluster
 from ..measurement.case import Case
 from ..measurement.chain import noise_floor
 from ..measurement.peaks import PeaksBundle
@@ -95,7 +96,8 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
              calibrator: Calibrator | None = None,
              reference: Path | None = None, fit: bool = True, max_evaluations: int = 6,
              effects: list[str] | None = None, n_boot: int = 200, progress: bool = True,
-             workers: int = 2, refit_base: bool = True, resume: bool = False,
+             workers: int = 2, scheduler: str = "local", refit_base: bool = True,
+             resume: bool = False,
              stability: bool = True, skip_bad_bundles: bool = False) -> Outcome:
     """Run the diagnosis of `case_dir` into `out_dir`. `reference`: instead of simulating, compare
     against the measured bundles of another case with the same bundle names (a sanity check of the
@@ -106,7 +108,9 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     (checkpoint.py; CheckpointError if they were made with other inputs). `stability`: the best
     candidate's holdout predicted again at its parameters changed by a few parts in 1e5
     (stability.py; a best candidate significant in fewer than 4 of its 5 predictions is not the
-    verdict). The case is read
+    verdict). `scheduler`, `workers`: where the candidate fits run (cluster.py: a LocalCluster
+    of `workers` processes by default, or a Dask scheduler's address); `workers` also bounds
+    the threads of the other stages. The case is read
     and every measured bundle's features computed before anything else (inputs.py): a case with
     any unreadable bundle raises `InputErrors` and nothing is written, unless
     `skip_bad_bundles`, which leaves those bundles out and names them first in the report."""
@@ -138,6 +142,7 @@ def diagnose(case_dir: Path, out_dir: Path, *, simulator_factory: SimulatorFacto
     if fit and base.simulate is not None:
         d = _fit_and_rank(case, measured, metas, noise, base, sigma_base, missing, effects=effects,
                           max_evaluations=max_evaluations, refit_base=refit_base, workers=workers,
+                          scheduler=scheduler,
                           progress=progress, n_boot=n_boot, stability=stability)
     elif base.simulate is not None:
         missing.append("candidate effects not fitted (--no-fit)")
@@ -293,10 +298,10 @@ def _refit(rigs: set[str], base_params: Mapping[str, float], engine: str
 def _fit_and_rank(case: Case, measured: Mapping[str, Features], metas: Mapping, noise: Mapping,
                   base: BaseRun, sigma: Mapping[str, pd.Series], missing: list[str], *,
                   effects: list[str] | None, max_evaluations: int, refit_base: bool, workers: int,
-                  progress: bool, n_boot: int, stability: bool) -> Decision:
+                  progress: bool, n_boot: int, stability: bool, scheduler: str) -> Decision:
     """The control and every candidate that acts on a fitting bundle's rig fitted
-    (candidates.py), ranked on the holdout (ranking.py), the best one drawn again
-    (stability.py)."""
+    (candidates.py; the candidates on the `scheduler`'s cluster, cluster.py), ranked on the
+    holdout (ranking.py), the best one drawn again (stability.py)."""
     status = FitProgress()
     fit_b = [b for b in case.names("calibrate", "diagnose") if b in measured]
     rigs = {metas[b].rig for b in fit_b}
@@ -314,8 +319,8 @@ def _fit_and_rank(case: Case, measured: Mapping[str, Features], metas: Mapping, 
     fits.fit_control()
     # the costliest fits first, so that no worker idles at the end while one long fit runs
     # alone (the clearance, with two profiled parameters, had started last)
-    done = dict(_parallel(fits.try_one, sorted(names, key=fits.cost, reverse=True), workers, progress,
-                          status))
+    with Cluster(scheduler, workers) as cluster:
+        done = fits.fit_all(sorted(names, key=fits.cost, reverse=True), cluster)
     cands: dict[str, dict[str, Features]] = {}
     params: dict[str, dict[str, float]] = {}
     refs: dict[str, dict[str, Features]] = {}
@@ -435,33 +440,3 @@ def _describe(obj: object) -> str:
                   if f.name not in ("progress", "workers") and not f.name.startswith("_")}
         return f"{type(obj).__qualname__}({fields!r})"
     return f"{getattr(obj, '__module__', '')}.{getattr(obj, '__qualname__', type(obj).__qualname__)}"
-
-
-def _parallel(fn: Callable, items: list[str], workers: int, progress: bool,
-              status: FitProgress | None = None) -> list:
-    """fn over items on Dask's threaded scheduler (the FMU runs are C code called through ctypes,
-    which releases the GIL, so candidate fits overlap), started in the items' order, with a tqdm
-    bar per finished item (and `status` on it)."""
-    import dask
-    from dask.callbacks import Callback
-
-    bar = tqdm(total=len(items), desc="candidate effects", disable=not progress)
-    if status is not None and not bar.disable:
-        status.bar = bar
-        status.show()
-
-    class _Bar(Callback):
-        def _posttask(self, key, result, dsk, state, id):  # noqa: A002, ANN001 - dask's signature
-            if str(key[0] if isinstance(key, tuple) else key).startswith("try_one"):
-                bar.update(1)
-
-    # the threaded scheduler starts independent tasks by descending key: the first item gets
-    # the largest, so they start in the items' order
-    tasks = [dask.delayed(fn)(it, dask_key_name=f"try_one-{len(items) - i:03d}")
-             for i, it in enumerate(items)]
-    with _Bar():
-        out = dask.compute(*tasks, scheduler="threads", num_workers=max(1, workers))
-    if status is not None:
-        status.bar = None
-    bar.close()
-    return list(out)

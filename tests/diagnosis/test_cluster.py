@@ -1,0 +1,60 @@
+"""The candidate fits on a Dask cluster of two worker processes (cluster.py): each fit runs in
+a worker, arrives checkpointed in the caller, and a fit whose worker crashes (as an FMU that
+takes its process down) fails alone, named, while the others finish."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+import cloudpickle
+import pytest
+
+from impactsim.cluster import Cluster
+from impactsim.diagnosis.candidates import CandidateFits
+from impactsim.diagnosis.checkpoint import Checkpoint
+from impactsim.measurement.case import Case
+
+CRASHES = "battery_sag"
+
+
+class _Fits(CandidateFits):
+    """The stage as it is, with a fit that reports where it ran instead of simulating, and one
+    that kills its process."""
+
+    def fit_one(self, name: str):  # noqa: ANN201 - a (name, Fitted) pair
+        if name == CRASHES:
+            os.kill(os.getpid(), signal.SIGSEGV)
+        time.sleep(1.0)  # long enough for both workers to take one
+        return name, ({}, {"pid": float(os.getpid())}, {}, None)
+
+
+class _Unfitted(CandidateFits):
+    def fit_one(self, name: str):  # noqa: ANN201
+        raise AssertionError(f"{name} fitted again although it was checkpointed")
+
+
+def _fits(cls: type, ckpt: Checkpoint) -> CandidateFits:
+    case = Case("c", Path("."), calibrate=["a"], diagnose=[], holdout=[])
+    return cls(case, {"a": None}, {}, {}, {}, {}, {}, simulate=None, ckpt=ckpt,
+               max_evaluations=1, refit={}, progress=False)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGSEGV")
+def test_candidates_run_in_two_worker_processes_and_a_crash_fails_only_its_own(tmp_path) -> None:
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import tests/
+    ckpt = Checkpoint(tmp_path / "ck", "sig", resume=False)
+    names = ["socket_backlash", CRASHES, "jaw_edge_contact", "stribeck_thread"]
+    with Cluster("local", workers=2) as cluster:
+        out = _fits(_Fits, ckpt).fit_all(names, cluster)
+    assert list(out) == names
+    assert isinstance(out[CRASHES], str) and "worker died" in out[CRASHES]
+    pids = {out[n][1]["pid"] for n in names if n != CRASHES}
+    assert len(pids) >= 2 and os.getpid() not in pids  # in the workers, both of them
+    # every finished fit was checkpointed by the caller: a resumed run fits none of them again
+    again = _fits(_Unfitted, Checkpoint(tmp_path / "ck", "sig", resume=True)).fit_all(
+        [n for n in names if n != CRASHES], Cluster("sync"))
+    assert again == {n: out[n] for n in names if n != CRASHES}
