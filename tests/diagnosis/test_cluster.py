@@ -32,6 +32,13 @@ class _Fits(CandidateFits):
         return name, ({}, {"pid": float(os.getpid())}, {}, None)
 
 
+class _Timed(CandidateFits):
+    def fit_one(self, name: str):  # noqa: ANN201
+        started = time.monotonic()  # one clock for all processes
+        time.sleep(0.05)
+        return name, ({}, {"started": started}, {}, None)
+
+
 class _Unfitted(CandidateFits):
     def fit_one(self, name: str):  # noqa: ANN201
         raise AssertionError(f"{name} fitted again although it was checkpointed")
@@ -47,7 +54,8 @@ def _fits(cls: type, ckpt: Checkpoint) -> CandidateFits:
 def test_candidates_run_in_two_worker_processes_and_a_crash_fails_only_its_own(tmp_path) -> None:
     cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import tests/
     ckpt = Checkpoint(tmp_path / "ck", "sig", resume=False)
-    names = ["socket_backlash", CRASHES, "jaw_edge_contact", "stribeck_thread"]
+    # the first two in flight together (one per worker), the crash last
+    names = ["socket_backlash", "jaw_edge_contact", "stribeck_thread", CRASHES]
     with Cluster("local", workers=2) as cluster:
         out = _fits(_Fits, ckpt).fit_all(names, cluster)
     assert list(out) == names
@@ -58,3 +66,14 @@ def test_candidates_run_in_two_worker_processes_and_a_crash_fails_only_its_own(t
     again = _fits(_Unfitted, Checkpoint(tmp_path / "ck", "sig", resume=True)).fit_all(
         [n for n in names if n != CRASHES], Cluster("sync"))
     assert again == {n: out[n] for n in names if n != CRASHES}
+
+
+def test_candidate_fits_start_in_the_given_order(tmp_path) -> None:
+    """The diagnosis hands the costliest fits to the cluster first; with one worker the start
+    order is the whole schedule."""
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    names = ["socket_backlash", "battery_sag", "anvil_torsion_mode", "thread_friction_preload",
+             "head_misalignment", "a", "b", "c", "d", "e", "f"]
+    with Cluster("local", workers=1) as cluster:
+        out = _fits(_Timed, Checkpoint(tmp_path / "ck", "sig", resume=False)).fit_all(names, cluster)
+    assert sorted(names, key=lambda n: out[n][1]["started"]) == names

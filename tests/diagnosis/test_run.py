@@ -171,18 +171,6 @@ def test_replicates_without_scatter_are_refused(tmp_path: Path, capsys: pytest.C
     assert "--jaw-scatter" in capsys.readouterr().err and not (tmp_path / "o").exists()
 
 
-def test_candidate_fits_start_in_the_given_order() -> None:
-    """The diagnosis hands the costliest fits to Dask first; with one worker the start order is
-    the whole schedule."""
-    from impactsim.diagnosis.run import _parallel
-
-    started: list[str] = []
-    items = ["socket_backlash", "battery_sag", "anvil_torsion_mode", "thread_friction_preload",
-             "head_misalignment", "a", "b", "c", "d", "e", "f"]
-    out = _parallel(lambda it: started.append(it) or it.upper(), items, 1, progress=False)
-    assert started == items and out == [it.upper() for it in items]
-
-
 def test_a_candidate_is_not_credited_with_a_better_base_refit(tmp_path: Path,
                                                               monkeypatch: pytest.MonkeyPatch) -> None:
     """The control re-fits the bolt-head inertia with a small budget and stops at a grid point;

@@ -8,6 +8,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from typing import Any
 
 import pandas as pd
 from tqdm import tqdm
@@ -213,18 +214,24 @@ class CandidateFits:
         from distributed import as_completed
 
         shared = client.scatter(self, broadcast=True)  # the measured data go once per worker
-        futures = {client.submit(_fit_one, shared, n, key=f"candidate-{n}-{id(self)}", pure=False,
-                                 priority=len(names) - i): n for i, n in enumerate(names)}
-        # the workers take the candidates in `names`' order: the bar names those in flight
+        # as many in flight as there are workers, the next submitted when one arrives: the
+        # candidates start in `names`' order (Dask's own priorities do not keep it)
         n_workers = len(client.scheduler_info().get("workers", {})) or cluster.workers
-        queued = list(names)
-        for n in queued[:n_workers]:
-            self.status.started(n)
-        del queued[:n_workers]
-        for fut in as_completed(futures):
-            name = futures[fut]
+        queued, futures = list(names), {}
+
+        def submit() -> Any:
+            name = queued.pop(0)
+            self.status.started(name)
+            fut = client.submit(_fit_one, shared, name, key=f"candidate-{name}-{id(self)}",
+                                pure=False)
+            futures[fut] = name
+            return fut
+
+        running = as_completed([submit() for _ in range(min(n_workers, len(queued)))])
+        for fut in running:
             if queued:
-                self.status.started(queued.pop(0))
+                running.add(submit())
+            name = futures[fut]
             try:
                 yield fut.result()
             except Exception as e:  # noqa: BLE001 - the worker died (a crashing FMU) twice
