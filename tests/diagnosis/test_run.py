@@ -226,8 +226,9 @@ def test_an_interrupted_diagnosis_resumes_where_it_stopped(tmp_path: Path) -> No
 
     # without the redraw of the best candidate (stability.py): it simulates that candidate again
     # after its fit, finished or resumed, which is not what `seen` is to show here
+    # in this process (scheduler sync): the engine's record of the fits is this test's state
     kw = dict(effects=["battery_sag", "anvil_torsion_mode"], max_evaluations=4, n_boot=100, progress=False,
-              workers=1, simulator_factory=lambda c: engine, stability=False)
+              workers=1, scheduler="sync", simulator_factory=lambda c: engine, stability=False)
     full = diagnose(case, tmp_path / "full", **kw)
     assert not (tmp_path / "full" / "checkpoint").exists()
     first = state["seen"][0]
@@ -265,9 +266,11 @@ def test_the_fit_progress_counts_every_bundle_run(tmp_path: Path, capsys: pytest
         runs.append(len(out))
         return out
 
-    # stability=False: the redraw after the fits has a bar of its own (stability.py)
+    # stability=False: the redraw after the fits has a bar of its own (stability.py); in this
+    # process (scheduler sync), where the bar counts the runs
     diagnose(case, tmp_path / "out", simulator_factory=lambda c: engine, effects=["battery_sag",
-             "anvil_torsion_mode"], max_evaluations=4, n_boot=50, progress=True, workers=1, stability=False)
+             "anvil_torsion_mode"], max_evaluations=4, n_boot=50, progress=True, workers=1,
+             scheduler="sync", stability=False)
     err = capsys.readouterr().err
     shown = [int(n) for n in re.findall(r"(\d+) bundle runs", err)]
     assert "fitting anvil_torsion_mode" in err and "fitting battery_sag" in err
