@@ -178,7 +178,7 @@ def test_a_candidate_is_not_credited_with_a_better_base_refit(tmp_path: Path,
     evaluations and lands nearer the truth (3.6e-5 against 3e-5; truth 4e-5), which alone
     explained 641 of the holdout chi². The control takes that value too (a base-only point that
     fits the fitting bundles better), so the candidate explains nothing."""
-    from impactsim.diagnosis import run
+    from impactsim.diagnosis import identifiability
     from impactsim.diagnosis.generator import generate_case
     from impactsim.diagnosis.identifiability import Identifiability
 
@@ -187,7 +187,7 @@ def test_a_candidate_is_not_credited_with_a_better_base_refit(tmp_path: Path,
                          bundles=["hb_medium", "bj_medium", "bj_fast"])
     # identifiability.py would not fit a candidate that cannot act (test_run's other cases): taken
     # as identifiable here, so that the control's share of the re-fit is what is tested
-    monkeypatch.setattr(run, "check_identifiability",
+    monkeypatch.setattr(identifiability, "check",
                         lambda names, *a: {n: Identifiability(n, True, "", 1, {}) for n in names})
     o = diagnose(case, tmp_path / "out", simulator_factory=lambda c: fake_engine,
                  effects=["hand_reaction"], max_evaluations=4, n_boot=100, progress=False)
@@ -282,14 +282,14 @@ def test_a_best_candidate_that_holds_in_one_redraw_only_is_not_the_verdict(
     """The anvil case of the first test, its redraws replaced by a record in which the anvil stays
     significant in 1 of 5 (a chaotic model's edge case): the verdict is none, the ranking keeps
     the anvil first with its share, and the report says why."""
-    from impactsim.diagnosis import run
+    from impactsim.diagnosis import stability
     from impactsim.diagnosis.generator import generate_case
 
     case = generate_case(tmp_path / "case_anvil", "anvil_torsion_mode", seed=1, simulator=fake_engine,
                          bundles=["hb_medium", "hb_fast", "hb_slow"])
     points = [{"relative_change": d, "reduction": 0.5, "delta_chi2": 1.0, "delta_chi2_signature": 1.0,
                "delta_chi2_lower": 1.0, "significant": d == 0.0} for d in (0.0, 1e-5, -1e-5, 2e-5, -2e-5)]
-    monkeypatch.setattr(run, "_stability", lambda name, *a: {
+    monkeypatch.setattr(stability, "_redraw", lambda name, *a: {
         "effect": name, "points": points, "significant_in": 1, "of": 5, "reduction_range": [0.5, 0.5],
         "delta_chi2_lower_range": [1.0, 1.0]})
     o = diagnose(case, tmp_path / "out", simulator_factory=lambda c: fake_engine,

@@ -16,14 +16,15 @@ from tqdm import tqdm
 from ..cluster import Cluster
 from ..measurement.bundle import BundleMeta
 from ..measurement.case import Case
+from .base import BaseRun
 from .checkpoint import Checkpoint
-from .effects import CONTROL, EFFECTS
+from .effects import CONTROL, EFFECTS, refit_space
 from .features import Features
 from .fit import fit_effect
 from .pipeline import simulated_bundle
 from .progress import FitProgress
 from .segmentation import Segmentation
-from .simulation import SimulationError
+from .simulation import DEFAULT_ENGINE, SimulationError, fmu_defaults
 
 # a candidate's fit as saved: its features on every bundle, its parameters, its holdout
 # segmentations and, for a profiled fit, the features of its magnitude-0 point; or why it failed
@@ -263,6 +264,57 @@ class CandidateFits:
         eff = EFFECTS[name]
         hold_on, _ = self.acting(set(eff.rigs) | self.refit_rigs, self.hold)
         return lambda p: self.holdout_run({**self.base_params, eff.flag: 1.0, **p}, hold_on)[1]
+
+
+@dataclass
+class CandidateResults:
+    """What the candidate stage gives: the fits' shared state (control, segmentations) and,
+    per candidate that was fitted, its features on every bundle, its parameters and, for a
+    profiled fit, the features of its magnitude-0 point."""
+
+    fits: CandidateFits
+    features: dict[str, dict[str, Features]] = field(default_factory=dict)
+    parameters: dict[str, dict[str, float]] = field(default_factory=dict)
+    references: dict[str, dict[str, Features]] = field(default_factory=dict)
+
+
+def refit_of(rigs: set[str], base_params: Mapping[str, float], engine: str
+             ) -> dict[str, tuple[float, float, float]]:
+    """The base parameters every fit of these rigs re-fits (effects.BASE_REFIT), with bounds."""
+    defaults: dict[str, float] = {}
+    for rig in rigs:
+        defaults.update(fmu_defaults(rig, engine=engine))
+    return refit_space(rigs, base_params, defaults)
+
+
+def fit_candidates(case: Case, measured: Mapping[str, Features], metas: Mapping[str, BundleMeta],
+                   noise: Mapping[str, Mapping[str, float]], base: BaseRun,
+                   sigma: Mapping[str, pd.Series], names: list[str], missing: list[str], *,
+                   status: FitProgress, max_evaluations: int, refit_base: bool, workers: int,
+                   scheduler: str, progress: bool) -> CandidateResults:
+    """The control, then every candidate of `names` (the costliest first, so that no worker
+    idles at the end while one long fit runs alone) on the `scheduler`'s cluster, then the
+    control at the best base values any fit found (CandidateFits.best_control)."""
+    rigs = {metas[b].rig for b in case.names("calibrate", "diagnose") if b in measured}
+    refit = (refit_of(rigs, base.parameters, getattr(base.simulate, "engine", DEFAULT_ENGINE))
+             if refit_base else {})
+    fits = CandidateFits(case, measured, metas, noise, base.features, base.parameters, sigma,
+                         status.counting(base.simulate), base.ckpt, max_evaluations, refit,
+                         workers=workers, progress=progress, status=status, missing=missing)
+    fits.fit_control()
+    with Cluster(scheduler, workers) as cluster:
+        done = fits.fit_all(sorted(names, key=fits.cost, reverse=True), cluster)
+    out = CandidateResults(fits)
+    for name in names:
+        if isinstance(done[name], str):
+            missing.append(done[name])
+            continue
+        out.features[name], out.parameters[name], fits.segmentations[name], ref = done[name]
+        if ref is not None:
+            out.references[name] = ref
+    if fits.control and out.features:
+        fits.best_control([out.parameters[n] for n in names if n in out.parameters])
+    return out
 
 
 def _fit_one(fits: CandidateFits, name: str) -> tuple[str, Fitted | str]:

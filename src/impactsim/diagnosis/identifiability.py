@@ -19,13 +19,19 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .effects import EFFECTS, SIGNATURE_ROWS
 from .features import Features
 from .pipeline import simulated_bundle
+from .progress import FitProgress
 from .stability import perturbed
+
+if TYPE_CHECKING:
+    from ..measurement.case import Case
+    from .base import BaseRun
 
 THRESHOLD = 1.0  # measured scatters a plausible effect must move one of its signature rows by
 REDRAW = 1e-5
@@ -97,4 +103,18 @@ def check(names: Sequence[str], simulate: Callable, base_params: Mapping[str, fl
         params = {**base_params, effect.flag: 1.0, **{p: v[0] for p, v in effect.parameters.items()}}
         sim = features(params, on)
         out[name] = _verdict(name, _shifts(measured, base, sim, SIGNATURE_ROWS[name]), redraw)
+    return out
+
+
+def checked(case: Case, names: list[str], base: BaseRun, measured: Mapping[str, Features],
+            metas: Mapping, noise: Mapping, status: FitProgress) -> dict[str, Identifiability]:
+    """`check` of every candidate on every measured bundle, checkpointed; only the
+    identifiable are fitted."""
+    saved = base.ckpt.load("identifiability") if base.ckpt is not None else None
+    if saved is not None and set(saved) >= set(names):
+        return {n: saved[n] for n in names}
+    out = check(names, status.counting(base.simulate), base.parameters, base.features, measured,
+                metas, noise, [b for b in case.names() if b in measured])
+    if base.ckpt is not None:
+        base.ckpt.save("identifiability", out)
     return out

@@ -23,12 +23,17 @@ first significant candidate that holds, and every candidate drawn again carries 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
 from .features import Features
+from .simulation import SimulationError
+
+if TYPE_CHECKING:
+    from .candidates import CandidateResults
+    from .decision import Decision
 
 PERTURBATIONS = (1e-5, -1e-5, 2e-5, -2e-5)
 MIN_SHARE = 0.8  # of the points (4 of 5): one redraw may flip, two may not
@@ -116,3 +121,57 @@ def stability_sentence(stab: Mapping[str, Any]) -> str:
     return (f"Predicted again at the fitted parameters changed by up to {d:.0e} of themselves "
             f"({n - 1} runs beside the fit's own, a change far below what the fit resolves), {spread} "
             f"and {holds}.")
+
+
+def redraw_verdict(d: Decision, fitted: CandidateResults, n_boot: int, progress: bool,
+                   missing: list[str]) -> None:
+    """first_that_holds over the ranking of `d` (changed in place): the verdict is the first
+    significant candidate whose redraws hold, moved to the ranking's top; the best is drawn
+    again even when nothing is significant, for the report."""
+    def redraw(name: str) -> dict | None:
+        try:
+            return _redraw(name, fitted, n_boot, progress)
+        except (SimulationError, ValueError) as e:
+            missing.append(f"stability of {name} not checked: {e}")
+            return None
+
+    order = [n for n in d.ranking.effect if n in fitted.features]
+    significant = dict(zip(d.ranking.effect, d.ranking.significant.astype(bool)))
+    if d.verdict == "none":
+        d.redraws = {order[0]: redraw(order[0])} if order else {}
+    else:
+        d.verdict, d.redraws = first_that_holds(order, significant, redraw)
+    if d.verdict != "none":
+        if d.redraws.get(d.verdict) is None:
+            missing.append(f"{d.verdict} not drawn again (stability): the verdict rests on one draw")
+        first = d.ranking.effect == d.verdict
+        d.ranking = pd.concat([d.ranking[first], d.ranking[~first]], ignore_index=True)
+    top = str(d.ranking.effect.iloc[0])
+    d.stability = d.redraws.get(top)
+
+
+def _redraw(name: str, fitted: CandidateResults, n_boot: int, progress: bool) -> dict:
+    """verdict_stability for `name`, ranked as rank_candidates ranks it (alone: its row does
+    not depend on the other candidates)."""
+    from tqdm import tqdm
+
+    from .ranking import rank_candidates
+
+    fits, params, refs = fitted.fits, fitted.parameters, fitted.references
+    bar = tqdm(total=len(PERTURBATIONS), desc=f"stability of {name}", disable=not progress)
+    holdout = fits.holdout_of(name)
+
+    def predict(p: Mapping[str, float]) -> dict[str, Features]:
+        f = holdout(p)
+        bar.update(1)
+        return f
+
+    def rank_one(f: Mapping[str, Features]) -> pd.Series:
+        return rank_candidates(fits.measured, fits.base, {name: f}, diagnose=fits.case.diagnose,
+                               holdout=fits.hold, parameters={name: params[name]}, n_boot=n_boot,
+                               sigma=fits.sigma, control=fits.control["features"] if fits.control else None,
+                               references={name: refs[name]} if name in refs else None).table.iloc[0]
+    try:
+        return verdict_stability(name, params[name], predict, rank_one, fitted.features[name])
+    finally:
+        bar.close()
