@@ -68,6 +68,7 @@ class Ranking:
     boot: pd.DataFrame  # bootstrap reductions, one column per candidate
 
 
+ALPHA = 0.05  # the lower quantile of the bootstrap a credited delta chi² must clear
 MIN_DELTA_CHI2 = 10.0  # a real effect explains at least this much chi² beyond resampling ...
 MIN_FRACTION = 0.1  # ... and at least this part of the chi² on its signature rows
 
@@ -100,7 +101,7 @@ def failed_parts(row: Mapping[str, Any], min_delta_chi2: float = MIN_DELTA_CHI2)
 def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Features],
                     candidates: Mapping[str, Mapping[str, Features]], *, diagnose: Sequence[str],
                     holdout: Sequence[str], parameters: Mapping[str, Mapping[str, float]] | None = None,
-                    n_boot: int = 200, alpha: float = 0.05, min_delta_chi2: float = MIN_DELTA_CHI2,
+                    n_boot: int = 200, alpha: float = ALPHA, min_delta_chi2: float = MIN_DELTA_CHI2,
                     min_fraction: float = MIN_FRACTION, seed: int = 0,
                     control: Mapping[str, Features] | None = None,
                     sigma: Mapping[str, pd.Series] | None = None,

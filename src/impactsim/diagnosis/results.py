@@ -19,7 +19,7 @@ from .effects import CONTROL, EFFECTS, SIGNATURE_ROWS, SIGNATURES, signature_mas
 from .features import DESCRIPTIONS, Features
 from .how_far import how_far
 from .localisation import heatmap
-from .ranking import MIN_DELTA_CHI2, MIN_FRACTION, RULE
+from .ranking import ALPHA, MIN_DELTA_CHI2, MIN_FRACTION, RULE
 from .segmentation import STATES, Segmentation
 from .stability import stability_sentence
 from .summary import summary_html
@@ -59,7 +59,7 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
                                 redraws=redraws,
                                 parameters=dict(base_params or {}),
                                 gaps=gaps, localization=loc, ranking=ranking, verdict=verdict,
-                                rule=RULE.format(alpha=0.05, min_delta_chi2=MIN_DELTA_CHI2,
+                                rule=RULE.format(alpha=ALPHA, min_delta_chi2=MIN_DELTA_CHI2,
                                                 min_fraction=MIN_FRACTION) + (
                                     f"; gaps before and reductions are relative to the control "
                                     f"{CONTROL} (the same base re-fit without an effect)" if control else ""),
