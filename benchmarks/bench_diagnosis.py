@@ -8,6 +8,7 @@ benchmarks/results/diagnosis.json. Resumable: a case whose diagnosis.json exists
         --candidates anvil_torsion_mode,battery_sag --duration-scale 0.5 --max-evaluations 4
     .venv/bin/python benchmarks/bench_diagnosis.py --seed 2000 --work results/bench_seed2000 \
         --out benchmarks/results/diagnosis_seed2000.json           # a second set of cases
+    .venv/bin/python benchmarks/bench_diagnosis.py --scheduler tcp://host:8786   # on a cluster
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from functools import partial
 from pathlib import Path
 
 from impactsim.atomic import write_text
+from impactsim.cluster import Cluster
 from impactsim.diagnosis.base_calibration import BaseCalibrator
 from impactsim.diagnosis.effects import EFFECTS
 from impactsim.diagnosis.generator import answer_path, generate_case
@@ -48,6 +50,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="as impactsim diagnose --engine; the cases are made by the same engine")
     p.add_argument("--work", type=Path, default=HERE.parent / "results" / "bench_diagnosis")
     p.add_argument("--out", type=Path, default=HERE / "results" / "diagnosis.json")
+    p.add_argument("--scheduler", help="run the cases as tasks on this Dask cluster (local: a "
+                   "LocalCluster of --workers processes; or a scheduler's tcp://host:port), their "
+                   "candidate fits too; default: one case after the other")
+    p.add_argument("--workers", type=int, default=2, help="processes of a local cluster")
     a = p.parse_args(argv)
     truths = [t.strip() for t in a.truths.split(",") if t.strip()]
     cands = [c.strip() for c in a.candidates.split(",") if c.strip()]
@@ -60,49 +66,16 @@ def main(argv: list[str] | None = None) -> int:
     if wrong:
         p.error(wrong)
     for truth in truths:
-        case = a.work / "cases" / f"case_{truth}"
-        out = a.work / "diagnoses" / f"case_{truth}"
-        t0 = time.perf_counter()
-        made_by = _made_by(case)
+        made_by = _made_by(a.work / "cases" / f"case_{truth}")
         if made_by not in (None, a.engine):
-            p.error(f"{case}: made by engine {made_by!r}, not {a.engine!r}; use another --work")
-        if not (case / "case.yaml").exists():
-            # the seed follows the truth, not its position, so a subset run makes the same cases
-            generate_case(case, None if truth == "none" else truth, seed=a.seed + every.index(truth),
-                          duration_scale=a.duration_scale, engine=a.engine)
-        t_gen = time.perf_counter() - t0
-        timing = out / "bench_timing.json"
-        if not (out / "diagnosis.json").exists():
-            diagnose_case(case, out, cands, max_evaluations=a.max_evaluations, boot=a.boot,
-                          calibration_evaluations=None if a.no_calibrate else a.calibration_evaluations,
-                          jaw_scatter=a.jaw_scatter, replicates=a.replicates, rtol=a.rtol,
-                          engine=a.engine)
-            t_diag = time.perf_counter() - t0 - t_gen
-            write_text(timing, json.dumps({"diagnose_s": t_diag}))
-        else:  # resumed: the time of the run that made it, if it was recorded
-            t_diag = json.loads(timing.read_text())["diagnose_s"] if timing.exists() else None
-        d = json.loads((out / "diagnosis.json").read_text())
-        right = next((r for r in d["ranking"] if r["effect"] == truth), {})  # the truth's candidate
-        # the drawn magnitudes beside the fit, so a set's JSON shows a search miss on its own
-        answer = json.loads(answer_path(case).read_text())
-        rows.append({"truth": truth, "verdict": d["verdict"], "correct": d["verdict"] == truth,
-                     "truth_reduction": right.get("reduction"),
-                     "truth_delta_chi2": right.get("delta_chi2"),
-                     "truth_delta_chi2_signature": right.get("delta_chi2_signature"),
-                     "truth_delta_chi2_lower": right.get("delta_chi2_lower"),
-                     "within_margin": [r["effect"] for r in d["ranking"] if r.get("within_margin")],
-                     "ranking": [r["effect"] for r in d["ranking"]],
-                     "truth_parameters": answer["parameters"],
-                     "truth_fitted": right.get("parameters"),
-                     # the best candidate's holdout drawn again (stability.py), in brief
-                     "stability": {k: d["stability"][k] for k in
-                                   ("effect", "significant_in", "of", "reduction_range")}
-                     if d.get("stability") else None,
-                     "gap": d["baseline"]["gap"], "base_parameters": d["baseline"]["parameters"],
-                     "generate_s": t_gen, "diagnose_s": t_diag,
-                     "missing": d["missing"]})
-        took = f"{t_diag:.0f} s" if t_diag is not None else "resumed, not timed"
-        print(f"{truth:>24s} -> {d['verdict']:<24s} ({took})", flush=True)
+            p.error(f"{a.work}: case_{truth} was made by engine {made_by!r}, not {a.engine!r}; "
+                    "use another --work")
+    if a.scheduler is None:  # one case after the other, each fitting on its own local cluster
+        rows = [_case(a, truth, every, cands) for truth in truths]
+    else:  # the cases are tasks on the cluster, and their candidate fits too (cluster.py)
+        with Cluster(a.scheduler, a.workers) as cluster:
+            futures = [cluster.client.submit(_case, a, t, every, cands, pure=False) for t in truths]
+            rows = [f.result() for f in futures]
     result = {"machine": machine_gauge(), "truths": truths, "candidates": cands,
               "duration_scale": a.duration_scale,
               "max_evaluations": a.max_evaluations, "calibrated_base": not a.no_calibrate,
@@ -116,6 +89,51 @@ def main(argv: list[str] | None = None) -> int:
     os.replace(tmp, a.out)
     print(f"{result['correct']}/{result['n']} correct; wrote {a.out}")
     return 0
+
+
+def _case(a: argparse.Namespace, truth: str, every: list[str], cands: list[str]) -> dict:
+    """One case: made (unless it exists), diagnosed blind (unless diagnosed before), its row."""
+    case = a.work / "cases" / f"case_{truth}"
+    out = a.work / "diagnoses" / f"case_{truth}"
+    t0 = time.perf_counter()
+    if not (case / "case.yaml").exists():
+        # the seed follows the truth, not its position, so a subset run makes the same cases
+        generate_case(case, None if truth == "none" else truth, seed=a.seed + every.index(truth),
+                      duration_scale=a.duration_scale, engine=a.engine)
+    t_gen = time.perf_counter() - t0
+    timing = out / "bench_timing.json"
+    if not (out / "diagnosis.json").exists():
+        diagnose_case(case, out, cands, max_evaluations=a.max_evaluations, boot=a.boot,
+                      calibration_evaluations=None if a.no_calibrate else a.calibration_evaluations,
+                      jaw_scatter=a.jaw_scatter, replicates=a.replicates, rtol=a.rtol,
+                      engine=a.engine)
+        t_diag = time.perf_counter() - t0 - t_gen
+        write_text(timing, json.dumps({"diagnose_s": t_diag}))
+    else:  # resumed: the time of the run that made it, if it was recorded
+        t_diag = json.loads(timing.read_text())["diagnose_s"] if timing.exists() else None
+    d = json.loads((out / "diagnosis.json").read_text())
+    right = next((r for r in d["ranking"] if r["effect"] == truth), {})  # the truth's candidate
+    # the drawn magnitudes beside the fit, so a set's JSON shows a search miss on its own
+    answer = json.loads(answer_path(case).read_text())
+    row = {"truth": truth, "verdict": d["verdict"], "correct": d["verdict"] == truth,
+           "truth_reduction": right.get("reduction"),
+           "truth_delta_chi2": right.get("delta_chi2"),
+           "truth_delta_chi2_signature": right.get("delta_chi2_signature"),
+           "truth_delta_chi2_lower": right.get("delta_chi2_lower"),
+           "within_margin": [r["effect"] for r in d["ranking"] if r.get("within_margin")],
+           "ranking": [r["effect"] for r in d["ranking"]],
+           "truth_parameters": answer["parameters"],
+           "truth_fitted": right.get("parameters"),
+           # the best candidate's holdout drawn again (stability.py), in brief
+           "stability": {k: d["stability"][k] for k in
+                         ("effect", "significant_in", "of", "reduction_range")}
+           if d.get("stability") else None,
+           "gap": d["baseline"]["gap"], "base_parameters": d["baseline"]["parameters"],
+           "generate_s": t_gen, "diagnose_s": t_diag,
+           "missing": d["missing"]}
+    took = f"{t_diag:.0f} s" if t_diag is not None else "resumed, not timed"
+    print(f"{truth:>24s} -> {d['verdict']:<24s} ({took})", flush=True)
+    return row
 
 
 def _made_by(case: Path) -> str | None:

@@ -4,7 +4,10 @@ on this machine (the default), a threaded LocalCluster, a running scheduler's ad
 (tcp://host:port, a cluster of many machines), or "sync" (in this process, no Dask).
 
 A task whose worker dies (an FMU that crashes the process) is rescheduled once on another
-worker, then reported as failed: the run goes on without it."""
+worker, then reported as failed: the run goes on without it. Work started inside a task of a
+cluster (a benchmark case on a worker, whose candidate fits are tasks again) goes to that same
+cluster, the waiting task having left its worker's thread pool meanwhile (Dask's
+`worker_client`), whatever `scheduler` says but "sync"."""
 
 from __future__ import annotations
 
@@ -27,13 +30,19 @@ class Cluster:
         self.workers = workers
         self._client: Any = None
         self._cluster: Any = None
+        self._seceded: Any = None  # inside a worker: the worker_client context
 
     @property
     def client(self) -> Any:
         if self._client is not None or self.scheduler == "sync":
             return self._client
         import dask
-        from distributed import Client, LocalCluster
+        from distributed import Client, LocalCluster, worker_client
+
+        if _in_worker():
+            self._seceded = worker_client()
+            self._client = self._seceded.__enter__()
+            return self._client
 
         dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES})
         if self.scheduler in ("local", "threads"):
@@ -45,6 +54,10 @@ class Cluster:
         return self._client
 
     def close(self) -> None:
+        if self._seceded is not None:
+            self._seceded.__exit__(None, None, None)
+            self._client = self._seceded = None
+            return
         if self._client is not None:
             self._client.close()
         if self._cluster is not None:
@@ -56,6 +69,19 @@ class Cluster:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _in_worker() -> bool:
+    """Whether this runs inside a task on a Dask worker."""
+    try:
+        from distributed import get_worker
+    except ImportError:
+        return False
+    try:
+        get_worker()
+    except ValueError:
+        return False
+    return True
 
 
 def add_cluster_options(p: Any, workers: int = 2) -> None:

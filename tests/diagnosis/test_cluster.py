@@ -77,3 +77,26 @@ def test_candidate_fits_start_in_the_given_order(tmp_path) -> None:
     with Cluster("local", workers=1) as cluster:
         out = _fits(_Timed, Checkpoint(tmp_path / "ck", "sig", resume=False)).fit_all(names, cluster)
     assert sorted(names, key=lambda n: out[n][1]["started"]) == names
+
+
+def _case_on_a_worker(folder: str) -> dict:
+    """A benchmark case as a task: its candidate fits go to the cluster the task runs on."""
+    with Cluster("local", workers=2) as cluster:
+        out = _fits(_Fits, Checkpoint(Path(folder), "sig", resume=False)).fit_all(
+            ["socket_backlash", "jaw_edge_contact"], cluster)
+    return {"pid": os.getpid(), "fits": {n: v[1]["pid"] for n, v in out.items()}}
+
+
+def test_a_case_running_on_the_cluster_fits_its_candidates_on_the_same_cluster(tmp_path) -> None:
+    """Cases on a two-process LocalCluster (bench_diagnosis --scheduler), each fitting its
+    candidates there too: no cluster inside a worker, the case's task waits outside the
+    worker's thread pool, so two cases and their four fits share the two workers."""
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    with Cluster("local", workers=2) as cluster:
+        futs = [cluster.client.submit(_case_on_a_worker, str(tmp_path / f"ck{i}"), pure=False)
+                for i in range(2)]
+        done = [f.result(timeout=120) for f in futs]
+        pids = set(cluster.client.run(os.getpid).values())
+    used = {d["pid"] for d in done} | {p for d in done for p in d["fits"].values()}
+    assert len(pids) == 2 and used <= pids  # the cluster's two processes, no cluster inside
+    assert all(set(d["fits"]) == {"socket_backlash", "jaw_edge_contact"} for d in done)
