@@ -8,6 +8,8 @@ benchmarks/results/diagnosis.json. Resumable: a case whose diagnosis.json exists
         --candidates anvil_torsion_mode,battery_sag --duration-scale 0.5 --max-evaluations 4
     .venv/bin/python benchmarks/bench_diagnosis.py --seed 2000 --work results/bench_seed2000 \
         --out benchmarks/results/diagnosis_seed2000.json           # a second set of cases
+    .venv/bin/python benchmarks/bench_diagnosis.py --structure foreign --seed 5000 \
+        --work results/bench_foreign5000 --out benchmarks/results/diagnosis_foreign5000.json
     .venv/bin/python benchmarks/bench_diagnosis.py --scheduler tcp://host:8786   # on a cluster
 """
 
@@ -25,7 +27,7 @@ from impactsim.atomic import write_text
 from impactsim.cluster import Cluster
 from impactsim.diagnosis.base_calibration import BaseCalibrator
 from impactsim.diagnosis.effects import EFFECTS
-from impactsim.diagnosis.generator import answer_path, generate_case
+from impactsim.diagnosis.generator import STRUCTURES, answer_path, generate_case
 from impactsim.diagnosis.replicates import options_error
 from impactsim.diagnosis.run import default_simulator, diagnose
 from impactsim.diagnosis.simulation import DEFAULT_ENGINE, ENGINES, RTOL, rtol_error
@@ -48,6 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-calibrate", action="store_true", help="FMU defaults as the base")
     p.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
                    help="as impactsim diagnose --engine; the cases are made by the same engine")
+    p.add_argument("--structure", choices=sorted(STRUCTURES), default="own",
+                   help="the cases' truth besides the effect: own (the base model's laws) or foreign "
+                        "(other laws, generator.STRUCTURES): structure the diagnosis was not built from")
     p.add_argument("--work", type=Path, default=HERE.parent / "results" / "bench_diagnosis")
     p.add_argument("--out", type=Path, default=HERE / "results" / "diagnosis.json")
     p.add_argument("--scheduler", help="run the cases as tasks on this Dask cluster (local: a "
@@ -67,9 +72,9 @@ def main(argv: list[str] | None = None) -> int:
         p.error(wrong)
     for truth in truths:
         made_by = _made_by(a.work / "cases" / f"case_{truth}")
-        if made_by not in (None, a.engine):
-            p.error(f"{a.work}: case_{truth} was made by engine {made_by!r}, not {a.engine!r}; "
-                    "use another --work")
+        if made_by not in (None, (a.engine, a.structure)):
+            p.error(f"{a.work}: case_{truth} was made by engine and structure {made_by}, not "
+                    f"{(a.engine, a.structure)}; use another --work")
     if a.scheduler is None:  # one case after the other, each fitting on its own local cluster
         rows = [_case(a, truth, every, cands) for truth in truths]
     else:  # the cases are tasks on the cluster, and their candidate fits too (cluster.py)
@@ -80,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
               "duration_scale": a.duration_scale,
               "max_evaluations": a.max_evaluations, "calibrated_base": not a.no_calibrate,
               "jaw_scatter": a.jaw_scatter, "replicates": a.replicates, "rtol": a.rtol,
-              "engine": a.engine, "cases": rows,
+              "engine": a.engine, "structure": a.structure, "cases": rows,
               "confusion": {r["truth"]: r["verdict"] for r in rows},
               "correct": sum(r["correct"] for r in rows), "n": len(rows)}
     a.out.parent.mkdir(parents=True, exist_ok=True)
@@ -99,7 +104,7 @@ def _case(a: argparse.Namespace, truth: str, every: list[str], cands: list[str])
     if not (case / "case.yaml").exists():
         # the seed follows the truth, not its position, so a subset run makes the same cases
         generate_case(case, None if truth == "none" else truth, seed=a.seed + every.index(truth),
-                      duration_scale=a.duration_scale, engine=a.engine)
+                      duration_scale=a.duration_scale, engine=a.engine, structure=a.structure)
     t_gen = time.perf_counter() - t0
     timing = out / "bench_timing.json"
     if not (out / "diagnosis.json").exists():
@@ -136,12 +141,13 @@ def _case(a: argparse.Namespace, truth: str, every: list[str], cands: list[str])
     return row
 
 
-def _made_by(case: Path) -> str | None:
-    """The engine that made an existing case (its answer's `engine`; "fmu" before it was
-    recorded), None if the case is not there yet."""
+def _made_by(case: Path) -> tuple[str, str] | None:
+    """The engine and the structure that made an existing case (its answer's; "fmu" and "own"
+    before they were recorded), None if the case is not there yet."""
     if not (case / "case.yaml").exists() or not answer_path(case).exists():
         return None
-    return json.loads(answer_path(case).read_text()).get("engine", "fmu")
+    answer = json.loads(answer_path(case).read_text())
+    return answer.get("engine", "fmu"), answer.get("structure", "own")
 
 
 def add_run_options(p: argparse.ArgumentParser) -> None:

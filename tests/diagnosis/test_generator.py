@@ -109,3 +109,37 @@ def test_the_reaction_column_only_on_request(tmp_path) -> None:
     hb = sensed.bundles["hb_medium"]
     assert "reaction_torque_Nm" in hb.meta.columns and "reaction_torque_Nm" in hb.data.columns
     assert hb.data.reaction_torque_Nm.median() == pytest.approx(-1.5, abs=0.05)
+
+
+def test_a_foreign_case_has_laws_the_diagnosis_can_neither_switch_nor_fit(tmp_path) -> None:
+    """The foreign structure (STRUCTURES["foreign"]) changes parameters that no candidate
+    switches, no base calibration or re-fit moves and no effect fits, so what it does to the
+    records is structural error for the diagnosis; and it does something: the foreign control's
+    medium-speed main peaks differ from the own control's by many standard errors."""
+    from impactsim.calibration.bundles import DEFAULT_PARAMETERS
+    from impactsim.calibration.features import main_impacts
+    from impactsim.diagnosis.effects import BASE_REFIT, EFFECTS
+    from impactsim.diagnosis.generator import STRUCTURES, answer_path
+    from impactsim.pulses import detect_pulses
+
+    foreign = set(STRUCTURES["foreign"])
+    fitted = set(DEFAULT_PARAMETERS) | {k for r in BASE_REFIT.values() for k in r}
+    for e in EFFECTS.values():
+        fitted |= {e.flag, *e.parameters, *e.profile}
+    assert foreign and not foreign & fitted
+    peaks = {}
+    for structure in ("own", "foreign"):
+        case = generate_case(tmp_path / structure, None, seed=11, duration_scale=0.5,
+                             bundles=["hb_medium"], structure=structure)
+        answer = json.loads(answer_path(case).read_text())
+        assert answer["structure"] == structure
+        assert {k: answer["parameters"][k] for k in foreign & set(answer["parameters"])} == \
+            ({} if structure == "own" else STRUCTURES["foreign"])
+        b = read_case(case).bundles["hb_medium"]
+        p = main_impacts(detect_pulses(b.data.time_s.to_numpy(), b.data.torque_Nm.to_numpy(),
+                                       t_min=0.15))
+        peaks[structure] = p.peak.to_numpy()
+    own, other = peaks["own"], peaks["foreign"]
+    se = np.hypot(own.std(ddof=1) / np.sqrt(own.size), other.std(ddof=1) / np.sqrt(other.size))
+    assert own.size >= 5 and other.size >= 5
+    assert abs(own.mean() - other.mean()) > 5 * se

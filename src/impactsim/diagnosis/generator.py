@@ -40,6 +40,18 @@ SPLIT = {"calibrate": ["hb_medium"], "diagnose": ["hb_fast", "bj_medium"], "hold
 # log-normal sigmas of the per-passage jaw stiffness, damping and top friction factors
 SCATTER = {"jaws.scatter_k": 0.2, "jaws.scatter_c": 0.2, "jaws.scatter_mu": 0.3}
 NOISE = 0.01  # of full scale, as the example data
+# The truth's structure. "own": the base model exactly, but for the effect (the project's own
+# benchmark, which flatters the diagnosis). "foreign": other laws switched in, none of which the
+# diagnosis' base model has or fits, as a system made by another simulator differs: a linear
+# (flat-faced) jaw contact instead of the Hertzian one, with a stiffness that gives peaks of the
+# same size; a motor current limit (another level law: the torque ceiling cuts the fast level's
+# re-acceleration); friction at the cam balls; a drive train half as stiff (an extra
+# compliance). Each effect goes on top, the control has none.
+STRUCTURES: dict[str, dict[str, float]] = {
+    "own": {},
+    "foreign": {"jaws.n": 1.0, "jaws.k": 2e8, "motor.tau_max": 0.5, "cam.mu_ball": 0.05,
+                "gear.k": 1500.0},
+}
 STOP_AFTER_PRELOAD_N = 25000.0
 STOP_MARGIN_S = 0.015
 # The rig stops on the settled preload, as the examples' rig does: during the impact that brings
@@ -144,18 +156,22 @@ def answer_path(case: Path) -> Path:
 def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, float] | None = None,
                   seed: int = 0, duration_scale: float = 1.0, simulator: FmuSimulator | None = None,
                   bundles: list[str] | None = None, reaction: bool = False,
-                  engine: str = DEFAULT_ENGINE, system: Path | None = None) -> Path:
+                  engine: str = DEFAULT_ENGINE, system: Path | None = None,
+                  structure: str = "own") -> Path:
     """Write the case folder `out` (atomically: built beside it, then renamed) and
     `<out>.answer.json` beside it. `effect=None` is the control. `bundles`: a subset of the
     standard five (quick tests); the split keeps each bundle's standard role. `reaction`: every
     bundle carries the reaction torque on the holder (reaction_torque_Nm). `engine`: the rigs'
-    combined FMUs ("fmu") or the system `system` through the co-simulation master ("master")."""
+    combined FMUs ("fmu") or the system `system` through the co-simulation master ("master").
+    `structure`: the truth's laws besides the effect (STRUCTURES)."""
     out = Path(out)
     if effect is not None and effect not in EFFECTS:
         raise ValueError(f"unknown effect {effect!r}; expected one of {sorted(EFFECTS)} or None")
+    if structure not in STRUCTURES:
+        raise ValueError(f"unknown structure {structure!r}; expected one of {sorted(STRUCTURES)}")
     # `parameters` without an effect: a control case whose base parameters differ from the FMU
     # defaults (what a base calibration must recover)
-    params: dict[str, float] = dict(parameters or {})
+    params: dict[str, float] = {**STRUCTURES[structure], **(parameters or {})}
     if effect is not None:
         # magnitudes drawn around the models' defaults (0.6-1.4x, inside the fit bounds), so a
         # diagnosis that starts its fit at the defaults still has to find them
@@ -163,7 +179,7 @@ def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, flo
         rng = np.random.default_rng(seed + 7)
         drawn = {k: float(np.clip(d * rng.uniform(0.6, 1.4), lo, hi))
                  for k, (d, lo, hi) in e.parameters.items()}
-        params = {e.flag: 1.0, **drawn, **(parameters or {})}
+        params = {**STRUCTURES[structure], e.flag: 1.0, **drawn, **(parameters or {})}
     runs, signals = record_bundles(params, seed=seed, duration_scale=duration_scale, simulator=simulator,
                                    bundles=bundles, reaction=reaction, engine=engine, system=system)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -180,7 +196,8 @@ def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, flo
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    answer = {"case": out.name, "effect": effect or "none", "parameters": params, "seed": seed,
+    answer = {"case": out.name, "effect": effect or "none", "structure": structure,
+              "parameters": params, "seed": seed,
               "scatter": SCATTER, "noise": NOISE, "duration_scale": duration_scale,
               "engine": engine if simulator is None else type(simulator).__name__,
               "scatter_phases": {n: dict(r.fixed) for n, r in runs.items()}, "n_impacts": counts}
@@ -199,10 +216,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
                    help="what simulates the rigs: their combined FMUs, or the system through the master")
     p.add_argument("--system", type=Path, help="engine master: the system file (default configs/system.yaml)")
+    p.add_argument("--structure", choices=sorted(STRUCTURES), default="own",
+                   help="the truth's laws besides the effect: own (the base model's) or foreign "
+                        "(other contact, motor, friction laws and an extra compliance)")
     a = p.parse_args(argv)
     path = generate_case(a.out, None if a.effect == "none" else a.effect, seed=a.seed,
                          duration_scale=a.duration_scale, reaction=a.reaction, engine=a.engine,
-                         system=a.system)
+                         system=a.system, structure=a.structure)
     print(f"wrote {path} (answer: {path.name}.answer.json beside it)")
     return 0
 
