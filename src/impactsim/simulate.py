@@ -298,9 +298,15 @@ def simulate(speed: str | None = None, joint: str | None = None, *, out_dir: Pat
                 (Drawing() if plots else nullcontext()) as drawing:
             local = (LocalCheck(signals["torque"], threshold=PULSE_THRESHOLD)
                      if cert_method == "local" else None)
-            result = run(spec, progress=progress, local=local)
-            summary = _write(rd, cfg, spec, signals, result, cert_method, fmu_hashes, csv,
-                             drawing, speed, joint, wall0, progress)
+            recorded: list[_Analysis] = []
+
+            def analyse(t: np.ndarray, sig: dict[str, np.ndarray]) -> None:
+                recorded.append(_analyse(spec, signals, pd.DataFrame({"time": t, **sig}),
+                                         drawing, rd))
+
+            result = run(spec, progress=progress, local=local, on_recorded=analyse)
+            summary = _write(rd, cfg, spec, signals, result, recorded[0], cert_method,
+                             fmu_hashes, csv, speed, joint, wall0, progress)
     except CoSimulationError as e:
         raise SimulationFailed(f"simulation {speed}/{joint} failed: {e}; no results written, "
                                f"error recorded in {Path(out_dir) / runs.FAILED / run_id}.json"
@@ -311,12 +317,26 @@ def simulate(speed: str | None = None, joint: str | None = None, *, out_dir: Pat
     return summary
 
 
-def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result: Any,
-           cert_method: str, fmu_hashes: dict[str, str], csv: bool, drawing: Drawing | None,
-           speed: str, joint: str, wall0: float, progress: bool) -> RunSummary:
-    """Tables, figures (`drawing`: None for none), certificate, summary and metadata of the
-    finished run."""
-    df = result.to_dataframe()
+@dataclass
+class _Analysis:
+    """The recorded run read as the C&C² Sequence: states, cycles, pulses, the target, and the
+    figures being drawn of it."""
+
+    df: pd.DataFrame
+    labels: pd.DataFrame
+    cycles: pd.DataFrame
+    pulses: pd.DataFrame
+    jaw: dict[str, float]
+    t_hammer: float
+    target: float | None
+    time_to: float | None
+    figures: list[Any]
+
+
+def _analyse(spec: Any, signals: dict[str, str], df: pd.DataFrame, drawing: Drawing | None,
+             rd: runs.RunDir) -> _Analysis:
+    """States, cycles, pulses and the target of the recorded run; its figures started in
+    `drawing`'s processes (they draw while the certificate re-runs the impacts)."""
     hammer = signals["jaw_torque"].split(".", 1)[0]
     jaw = jaw_parameters(spec.fmus[hammer], spec.parameters.get(hammer, {}))
     labels = classify(df, signals, jaw)
@@ -326,20 +346,45 @@ def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result
     t_hammer = float(t[hammer_phase][0]) if hammer_phase.any() else float(t[-1])
     pulses = detect_pulses(t, df[signals["torque"]].to_numpy(), threshold=PULSE_THRESHOLD,
                            t_min=t_hammer, merge_gap=PULSE_MERGE_GAP)
-    stats = _summary_stats(t, pulses, cycles)
     target = time_to = None
     if "preload" in signals:
         stop = spec.stop_when
         target = float(stop.value) if stop is not None else 25e3
         reached = np.flatnonzero(df[signals["preload"]].to_numpy() >= target)
         time_to = float(t[reached[0]]) if reached.size else None
-    # the certificate's re-run is C code that releases the GIL: it runs beside the tables and
-    # figures (the second core), which need only this run
+    figures = [] if drawing is None else _draw(drawing, rd, spec, signals, df, labels, pulses, jaw,
+                                               hammer, target, time_to)
+    return _Analysis(df, labels, cycles, pulses, jaw, t_hammer, target, time_to, figures)
+
+
+def _draw(drawing: Drawing, rd: runs.RunDir, spec: Any, signals: dict[str, str],
+          df: pd.DataFrame, labels: pd.DataFrame, pulses: pd.DataFrame, jaw: dict[str, float],
+          hammer: str, target: float | None, time_to: float | None) -> list[Any]:
+    """The run's figures, started: the futures of their PNG paths."""
+    ratio = jaw_parameters(spec.fmus[hammer], spec.parameters.get(hammer, {}),
+                           names=("gear.ratio",)).get("gear.ratio")
+    figures = [drawing.draw("plot_torque", rd.path / "torque_states.png", df, signals, labels,
+                            pulses),
+               drawing.draw("plot_hammer", rd.path / "hammer.png", df, signals, labels,
+                            jaw_height=jaw["jaws.h"], gear_ratio=ratio)]
+    if "preload" in signals:
+        figures.append(drawing.draw("plot_joint", rd.path / "joint.png", df, signals, target,
+                                    time_to))
+    return figures
+
+
+def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result: Any,
+           a: _Analysis, cert_method: str, fmu_hashes: dict[str, str], csv: bool, speed: str,
+           joint: str, wall0: float, progress: bool) -> RunSummary:
+    """Tables, figures, certificate, summary and metadata of the finished run."""
+    t = a.df["time"].to_numpy()
+    stats = _summary_stats(t, a.pulses, a.cycles)
+    # a certificate that re-runs the system is C code that releases the GIL: it runs beside
+    # the tables (the figures are drawn in their own processes)
     with ThreadPoolExecutor(max_workers=1) as pool:
         pending = pool.submit(summarise_certificate, spec, result, signals["torque"], cert_method,
-                              t_hammer, progress)
-        _write_tables_and_figures(rd, spec, signals, df, labels, pulses, cycles, jaw, hammer,
-                                  csv, drawing, target, time_to)
+                              a.t_hammer, progress)
+        _write_tables(rd, a, csv)
         certificate = pending.result()
     summary = RunSummary(
         run_id=rd.run_id, run_dir=rd.final, speed=speed, joint=joint,
@@ -348,18 +393,18 @@ def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result
         cosim_wall_time=result.wall_time - (result.info["local_certificate"]["wall_time"]
                                              if "local_certificate" in result.info else 0.0),
         certificate_wall_time=float(certificate["reference_wall_time"]),
-        time_to_target=time_to, target=target,
+        time_to_target=a.time_to, target=a.target,
         certificate={k: v for k, v in certificate.items() if k != "peaks"}, **stats)
-    if drawing is not None:
+    if a.figures:
         rd.add(write_report(rd.path / "report.html", f"impactsim run {rd.run_id}",
                             summary.format(), [f for f in rd.files if f.endswith(".png")],
-                            cycles).name)
+                            a.cycles).name)
     runs.finish(rd, {
         "summary": summary.to_json(),
         "config": cfg.meta,
         "spec": spec.model_dump(mode="json"),  # as run: duration/algorithm overrides, outputs
         "signals": signals,
-        "jaw_parameters": jaw,
+        "jaw_parameters": a.jaw,
         "fmu_sha256": fmu_hashes,
         "versions": runs.versions(),
         "master": {"algorithm": spec.algorithm, "settings": spec.settings.model_dump(mode="json"),
@@ -375,27 +420,12 @@ def _write(rd: runs.RunDir, cfg: Any, spec: Any, signals: dict[str, str], result
     return summary
 
 
-def _write_tables_and_figures(rd: runs.RunDir, spec: Any, signals: dict[str, str],
-                              df: pd.DataFrame, labels: pd.DataFrame, pulses: pd.DataFrame,
-                              cycles: pd.DataFrame, jaw: dict[str, float], hammer: str, csv: bool,
-                              drawing: Drawing | None, target: float | None,
-                              time_to: float | None) -> None:
-    """The run's tables (Parquet, optionally CSV) and PNG figures into the run folder: the
-    figures are drawn in `drawing`'s processes while the tables are written here."""
-    figures = []
-    if drawing is not None:
-        ratio = jaw_parameters(spec.fmus[hammer], spec.parameters.get(hammer, {}),
-                               names=("gear.ratio",)).get("gear.ratio")
-        figures.append(drawing.draw("plot_torque", rd.path / "torque_states.png", df, signals,
-                                    labels, pulses))
-        figures.append(drawing.draw("plot_hammer", rd.path / "hammer.png", df, signals, labels,
-                                    jaw_height=jaw["jaws.h"], gear_ratio=ratio))
-        if "preload" in signals:
-            figures.append(drawing.draw("plot_joint", rd.path / "joint.png", df, signals, target,
-                                        time_to))
-    series = pd.concat([df, labels.reset_index(drop=True)], axis=1)
+def _write_tables(rd: runs.RunDir, a: _Analysis, csv: bool) -> None:
+    """The run's tables (Parquet, optionally CSV) into the run folder, then the figures as
+    they are drawn."""
+    series = pd.concat([a.df, a.labels.reset_index(drop=True)], axis=1)
     rd.add(*runs.write_table(rd.path, "timeseries", series, csv))
-    rd.add(*runs.write_table(rd.path, "pulses", pulses, csv))
-    rd.add(*runs.write_table(rd.path, "cycles", cycles, csv))
-    for f in figures:
+    rd.add(*runs.write_table(rd.path, "pulses", a.pulses, csv))
+    rd.add(*runs.write_table(rd.path, "cycles", a.cycles, csv))
+    for f in a.figures:
         rd.add(f.result().name)

@@ -37,6 +37,31 @@ def test_keeping_states_leaves_the_run_bit_for_bit(fmus) -> None:
     assert checked.info["local_certificate"]["n_impacts"] == 2
 
 
+def test_the_recorded_run_is_handed_over_before_the_impacts_are_run_again(fmus) -> None:
+    """on_recorded gets the run as the Result holds it, once, while no window has run yet (the
+    caller can start on it meanwhile); without a certificate it gets the same."""
+    import time
+
+    seen: list = []
+
+    def take(t, sig) -> None:  # noqa: ANN001
+        seen.append((time.perf_counter(), t.copy(), {k: v.copy() for k, v in sig.items()}))
+
+    spec = hammer_socket(fmus, "adaptive", stop_time=0.07)
+    t0 = time.perf_counter()
+    res = run(spec, local=CHECK, on_recorded=take)
+    t_end = time.perf_counter()
+    assert len(seen) == 1
+    at, t, sig = seen[0]
+    np.testing.assert_array_equal(t, res.time)
+    np.testing.assert_array_equal(sig[SIG], res[SIG])
+    windows = res.info["local_certificate"]["wall_time"]
+    assert t_end - at >= windows > 0 and at > t0  # handed over before the windows ran
+    plain: list = []
+    run(spec, on_recorded=lambda t, s: plain.append(t.copy()))
+    np.testing.assert_array_equal(plain[0], res.time)
+
+
 def test_an_unrecorded_signal_is_named(fmus) -> None:
     with pytest.raises(CoSimulationError, match="h.nope"):
         run(hammer_socket(fmus, "adaptive", stop_time=0.01), local=LocalCheck("h.nope"))

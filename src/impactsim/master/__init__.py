@@ -19,8 +19,11 @@ same as the generic `Coupler` path that Model Exchange slaves and power-bond mon
 from __future__ import annotations
 
 import time as _time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from . import cosim_loop, flat_coupler
 from .adaptive import PulseTrigger, run_adaptive
@@ -41,6 +44,7 @@ from .strong_coupling import StrongSystem, run_strong
 __all__ = ["Certificate", "CoSimulationError", "Connection", "LocalCheck", "PowerBond", "Result",
            "Settings", "StopCondition", "SystemSpec", "certify", "run"]
 
+OnRecorded = Callable[[np.ndarray, dict[str, np.ndarray]], None]
 _STEPPERS = {"jacobi": jacobi_step, "gauss_seidel": gauss_seidel_step}
 
 
@@ -64,8 +68,8 @@ def _flat_loop(fc: flat_coupler.FlatCoupler, st: Settings) -> Any:
 
 
 def _adaptive_flat(system: SystemSpec, fmus: dict[str, Any], fc: flat_coupler.FlatCoupler,
-                   rec: Recorder, bar: Progress, local: LocalCheck | None, wall0: float
-                   ) -> dict[str, Any]:
+                   rec: Recorder, bar: Progress, local: LocalCheck | None, wall0: float,
+                   on_recorded: OnRecorded | None) -> dict[str, Any]:
     """The adaptive run over a FlatCoupler, with the local certificate when asked for."""
     st, t1 = system.settings, system.stop_time
     loop = _flat_loop(fc, st)
@@ -95,6 +99,8 @@ def _adaptive_flat(system: SystemSpec, fmus: dict[str, Any], fc: flat_coupler.Fl
         info = loop(rec, t1, st, bar, trigger=PulseTrigger(rec.refs.index(local.signal),
                                                             local.threshold), on_pulse=keep)
         t, sig = rec.arrays()
+        if on_recorded is not None:  # the caller starts on the run while its impacts re-run
+            on_recorded(t, sig)
         info["local_certificate"] = certify_local(local, kept, st, run_window, t,
                                                   sig[local.signal], _time.perf_counter() - wall0)
     finally:
@@ -103,11 +109,14 @@ def _adaptive_flat(system: SystemSpec, fmus: dict[str, Any], fc: flat_coupler.Fl
     return info
 
 
-def run(system: SystemSpec, *, progress: bool = False, local: LocalCheck | None = None) -> Result:
+def run(system: SystemSpec, *, progress: bool = False, local: LocalCheck | None = None,
+        on_recorded: OnRecorded | None = None) -> Result:
     """Simulate `system` from start_time to stop_time. Raises CoSimulationError if an FMU fails
     (FMI error status, NaN/Inf), naming the FMU, the time and, where known, the variable.
     `local`: the local certificate of the impacts (adaptive runs; certificate.py), in
-    `info["local_certificate"]`."""
+    `info["local_certificate"]`. `on_recorded(time, signals)`: called once with the recorded
+    run as soon as the coupled run ends, before the local certificate re-runs its impacts (the
+    caller can start on the results meanwhile)."""
     st = system.settings
     wall0 = _time.perf_counter()
     t0, t1 = system.start_time, system.stop_time
@@ -134,7 +143,7 @@ def run(system: SystemSpec, *, progress: bool = False, local: LocalCheck | None 
             if system.algorithm == "adaptive" and flat:
                 fc = flat_coupler.FlatCoupler(coupler, st.base)
                 try:
-                    info = _adaptive_flat(system, fmus, fc, rec, bar, local, wall0)
+                    info = _adaptive_flat(system, fmus, fc, rec, bar, local, wall0, on_recorded)
                 finally:
                     fc.free_states()
             elif system.algorithm == "adaptive":
@@ -150,6 +159,8 @@ def run(system: SystemSpec, *, progress: bool = False, local: LocalCheck | None 
         for f in fmus.values():
             f.close()
     t, signals = rec.arrays()
+    if on_recorded is not None and "local_certificate" not in info:
+        on_recorded(t, signals)
     extra = {k: v for k, v in info.items() if k not in ("macro_steps", "rejected_steps",
                                                          "step_sizes", "error_estimates",
                                                          "energy_residual")}
