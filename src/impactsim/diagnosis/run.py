@@ -71,8 +71,8 @@ def default_simulator(case: Case, *, jaw_scatter: float = 0.0, replicates: int =
     every bar bundle is simulated `replicates` times with different phases and pooled
     (replicates.py); the phases, drawn from `seed`, are the same at every parameter value. A
     bolted bundle runs once: its record is one whole tightening, and its runs are the costlier
-    ones. `engine` "master": the system of `system` (default configs/system.yaml), whose joint
-    presets are the rigs."""
+    ones. `engine` "master": the system of `system` (default configs/system.yaml), each bundle on
+    the joint preset that is its rig (`presets.joint.<name>.rig`)."""
     runs = {n: BundleRun(b.meta.rig, b.meta.speed, record_length(b)) for n, b in case.bundles.items()}
     if jaw_scatter > 0:
         runs = replicated(runs, {"hopkinson_bar": replicates}, jaw_scatter, seed)
