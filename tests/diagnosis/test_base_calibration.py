@@ -59,3 +59,14 @@ def test_calibrator_uses_only_calibrate_bundles_and_lowers_their_gap(tmp_path: P
     # the diagnosis' own gap (all state features, not only the calibration targets) falls too
     assert d_on["baseline"]["gap"]["calibrate"] < 0.8 * d_off["baseline"]["gap"]["calibrate"]
     assert "Base calibration" in on.html_path.read_text()
+    # state by state: the timing step fits the spring relaxation and re-acceleration (1, 5) on
+    # the impact interval, the contact step the impact states (3a-3c) on peak and width; each
+    # step's parameters are either fitted, with an interval around their value, or named kept
+    steps = {s["step"]: s for s in d_on["baseline"]["calibration"]["states"]}
+    contact = steps["impact contact"]
+    assert contact["states"] == ["3a", "3b", "3c"] and contact["targets"] == ["peak_mean", "width_mean"]
+    assert "socket.k" in contact["fitted"]
+    lo, hi = contact["ci95"]["socket.k"]
+    assert lo < cal.parameters["socket.k"] < hi
+    assert steps["spring relaxation and re-acceleration"]["states"] == ["1", "5"]
+    assert "State by state" in on.html_path.read_text()

@@ -63,7 +63,8 @@ def _calibration(case: Case, simulate: Callable, calibrator: Calibrator | None, 
             if hasattr(cal, "kept"):
                 calibration = {"kept": list(cal.kept), "targets": cal.targets,
                                "features_before": cal.before, "features_after": cal.after,
-                               "simulated_runs": cal.simulated_runs, "notes": list(cal.notes)}
+                               "simulated_runs": cal.simulated_runs, "notes": list(cal.notes),
+                               "states": per_state(getattr(cal, "result", {}) or {})}
         except Exception as e:  # noqa: BLE001 - any calibration failure ends in a partial report
             missing.append(f"base calibration failed ({type(e).__name__}: {e}): FMU defaults used")
     ckpt.save("calibration", (params, on, calibration, missing[n0:]))
@@ -87,6 +88,20 @@ def calibrated_base(case: Case, simulate: Callable, calibrator: Calibrator | Non
         missing.append(f"base simulation failed: {e}")
         base.simulate = None
     return base
+
+
+def per_state(result: Mapping) -> list[dict]:
+    """Per step of a calibration result (calibration.steps: one per group of C&C² states), what
+    its targets determine: the states, targets, the parameters fitted, those the targets leave
+    undetermined (kept at the model's values), and the fitted ones' 95 % intervals."""
+    out = []
+    for s in result.get("steps", []):
+        ident = s.get("identifiability") or {}
+        out.append({"step": s["name"], "states": list(s.get("states", [])),
+                    "targets": list(s.get("targets", [])), "fitted": list(s.get("fitted", [])),
+                    "undetermined": list(s.get("kept", [])),
+                    "ci95": {k: list(v) for k, v in (ident.get("ci95") or {}).items()}})
+    return out
 
 
 def reference_base(ref: Case, measured: Mapping[str, Features], missing: list[str]) -> BaseRun:

@@ -284,4 +284,20 @@ def _calibration_html(on: list[str], params: Mapping[str, float], cal: Mapping) 
             + ". Not determined by the targets, kept at the model's values: "
             + html.escape(", ".join(cal["kept"]) or "none") + ".</p>"
             + report._table(pd.DataFrame(rows, columns=["target", "measured", "sigma", "before", "after"]))
+            + _states_html(cal.get("states", []))
             + (f"<ul>{notes}</ul>" if notes else ""))
+
+
+def _states_html(steps: list[Mapping]) -> str:
+    """The calibration state by state: what each step's targets determine."""
+    if not steps:
+        return ""
+    rows = [(s["step"], " ".join(s["states"]) or "all", ", ".join(s["targets"]),
+             ", ".join(f"{k} [{v[0]:.4g}, {v[1]:.4g}]" if k in s["ci95"] else k
+                       for k, v in ((k, s["ci95"].get(k)) for k in s["fitted"])) or "none",
+             ", ".join(s["undetermined"]) or "none") for s in steps]
+    return ("<p>State by state (each step fits the key elements of its states on the features "
+            "those states produce; the 95 % intervals of what its targets determine):</p>"
+            + report._table(pd.DataFrame(rows, columns=["step", "C&C² states", "targets",
+                                                        "fitted [95 % interval]",
+                                                        "not determined, kept"])))
