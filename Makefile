@@ -34,11 +34,11 @@ bench: fmus
 
 # the diagnosis benchmarks, every effect + control through the whole pipeline (hours): the
 # project's own cases (its base model's laws), then the foreign-base report set (other laws,
-# generator.STRUCTURES; seed 5000, kept apart from any tuning); each writes its confusion table
+# generator.STRUCTURES; seed 6000, kept apart from any tuning); each writes its confusion table
 bench-diagnosis: fmus
 	$(BIN)/python benchmarks/bench_diagnosis.py
-	$(BIN)/python benchmarks/bench_diagnosis.py --structure foreign --seed 5000 \
-		--work results/bench_foreign5000 --out benchmarks/results/diagnosis_foreign5000.json
+	$(BIN)/python benchmarks/bench_diagnosis.py --structure foreign --seed 6000 \
+		--work results/bench_foreign6000 --out benchmarks/results/diagnosis_foreign6000.json
 
 # a bench-diagnosis work folder's cases again, each true effect pinned at its true parameters:
 # a search miss or the significance rule's power (WORK=results/bench_diagnosis TRUTHS=a,b;

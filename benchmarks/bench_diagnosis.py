@@ -8,8 +8,8 @@ benchmarks/results/diagnosis.json. Resumable: a case whose diagnosis.json exists
         --candidates anvil_torsion_mode,battery_sag --duration-scale 0.5 --max-evaluations 4
     .venv/bin/python benchmarks/bench_diagnosis.py --seed 2000 --work results/bench_seed2000 \
         --out benchmarks/results/diagnosis_seed2000.json           # a second set of cases
-    .venv/bin/python benchmarks/bench_diagnosis.py --structure foreign --seed 5000 \
-        --work results/bench_foreign5000 --out benchmarks/results/diagnosis_foreign5000.json
+    .venv/bin/python benchmarks/bench_diagnosis.py --structure foreign --seed 6000 \
+        --work results/bench_foreign6000 --out benchmarks/results/diagnosis_foreign6000.json
     .venv/bin/python benchmarks/bench_diagnosis.py --scheduler tcp://host:8786   # on a cluster
 """
 
