@@ -66,6 +66,8 @@ def test_candidates_run_in_two_worker_processes_and_a_crash_fails_only_its_own(t
     again = _fits(_Unfitted, Checkpoint(tmp_path / "ck", "sig", resume=True)).fit_all(
         [n for n in names if n != CRASHES], Cluster("sync"))
     assert again == {n: out[n] for n in names if n != CRASHES}
+    # ... and the crashed one is tried again (a dead worker is not the fit's result)
+    assert ckpt.load(f"candidate_{CRASHES}") is None
 
 
 def test_candidate_fits_start_in_the_given_order(tmp_path) -> None:

@@ -186,7 +186,7 @@ class CandidateFits:
         """Every candidate's fit (or why it failed), from the checkpoint where it was finished
         before, the others on `cluster` (cluster.py), started in `names`' order, each
         checkpointed here as it arrives. A candidate whose worker died twice (a crashing FMU)
-        fails alone."""
+        fails alone, and is not checkpointed: a resumed run tries it again."""
         out: dict[str, Fitted | str] = {}
         for name in names:
             saved = self.ckpt.load(f"candidate_{name}")
@@ -196,8 +196,9 @@ class CandidateFits:
         bar = tqdm(total=len(names), initial=len(out), desc="candidate effects",
                    disable=not self.progress)
         self.status.bar = None if bar.disable else bar
-        for name, result in self._fits(todo, cluster):
-            self.ckpt.save(f"candidate_{name}", (name, result))
+        for name, result, lasting in self._fits(todo, cluster):
+            if lasting:
+                self.ckpt.save(f"candidate_{name}", (name, result))
             out[name] = result
             self.status.finished(name)
             bar.update(1)
@@ -205,12 +206,14 @@ class CandidateFits:
         bar.close()
         return {n: out[n] for n in names}
 
-    def _fits(self, names: list[str], cluster: Cluster) -> Iterator[tuple[str, Fitted | str]]:
+    def _fits(self, names: list[str], cluster: Cluster
+              ) -> Iterator[tuple[str, Fitted | str, bool]]:
+        """(name, fit or why it failed, whether that lasts: False for a worker that died)."""
         client = cluster.client
         if client is None:
             for n in names:
                 self.status.started(n)
-                yield self.fit_one(n)
+                yield (*self.fit_one(n), True)
             return
         from distributed import as_completed
 
@@ -234,9 +237,9 @@ class CandidateFits:
                 running.add(submit())
             name = futures[fut]
             try:
-                yield fut.result()
+                yield (*fut.result(), True)
             except Exception as e:  # noqa: BLE001 - the worker died (a crashing FMU) twice
-                yield name, f"{name}: fit failed: its worker died ({type(e).__name__}: {e})"
+                yield name, f"{name}: fit failed: its worker died ({type(e).__name__}: {e})", False
 
     def fit_one(self, name: str) -> tuple[str, Fitted | str]:
         eff = EFFECTS[name]
