@@ -12,6 +12,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..atomic import write_text
+from ..config.presets import rig_joints
 from ..measurement.case import Case
 from ..measurement.peaks import PeaksBundle
 from . import figures, report
@@ -22,6 +23,7 @@ from .localisation import heatmap
 from .ranking import ALPHA, MIN_DELTA_CHI2, MIN_FRACTION, RULE
 from .segmentation import STATES, Segmentation
 from .stability import stability_sentence
+from .structure import structure_left, structure_sentence
 from .summary import summary_html
 
 
@@ -54,6 +56,9 @@ def finish(out_dir: Path, name: str, case: Case | None, measured: Mapping[str, F
     gaps = gaps or {}
     best = str(ranking.effect.iloc[0]) if ranking is not None and len(ranking) else None
     far = _how_far(case, loc, best, cand_tables, control)
+    if calibration and calibrated_on:  # what the calibration could not bring in: structure
+        calibration = {**calibration, "structure": structure_left(
+            loc, calibrated_on, calibration.get("states", []), _joints(case))}
     doc = report.build_document(name, calibrated_on=calibrated_on or [], calibration=calibration,
                                 control=control, how_far=far, stability=stability,
                                 redraws=redraws,
@@ -275,6 +280,14 @@ def _profiled(effect: str, fitted: Mapping[str, float]) -> str:
     return ", ".join(n for n in EFFECTS[effect].profile if n in fitted)
 
 
+def _joints(case: Case | None) -> dict[str, str | None]:
+    """Bundle -> the joint preset of its rig (the key elements that exist there)."""
+    if case is None:
+        return {}
+    joints = rig_joints()
+    return {n: joints.get(getattr(getattr(b, "meta", None), "rig", None)) for n, b in case.bundles.items()}
+
+
 def _calibration_html(on: list[str], params: Mapping[str, float], cal: Mapping) -> str:
     rows = [(t["name"], t["value"], t["sigma"], cal["features_before"].get(t["name"], float("nan")),
              cal["features_after"].get(t["name"], float("nan"))) for t in cal["targets"]]
@@ -285,6 +298,7 @@ def _calibration_html(on: list[str], params: Mapping[str, float], cal: Mapping) 
             + html.escape(", ".join(cal["kept"]) or "none") + ".</p>"
             + report._table(pd.DataFrame(rows, columns=["target", "measured", "sigma", "before", "after"]))
             + _states_html(cal.get("states", []))
+            + (f"<p>{html.escape(structure_sentence(cal['structure']))}</p>" if "structure" in cal else "")
             + (f"<ul>{notes}</ul>" if notes else ""))
 
 

@@ -1,0 +1,83 @@
+"""What the calibrated base model still misses on the bundles it was calibrated on. The base
+calibration fits the key elements of each C&C² state on the features those states produce
+(calibration.steps); a feature of a calibrate bundle that stays more than Z_STRUCTURE scatter
+units off afterwards is not a parameter value the calibration could find but structure the base
+model lacks: a law of one of the key elements acting in that state that the model does not
+have. The report names them, with those key elements and what the calibration fitted for the
+state, so that a gap there is read as structure and not credited to a candidate as evidence
+of the base being right elsewhere."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from functools import lru_cache
+from pathlib import Path
+
+import pandas as pd
+
+from ..config.schema import Cc2File, parse_doc
+from ..config.yamlio import read_yaml
+from ..paths import CONFIGS
+
+Z_STRUCTURE = 2.0  # the calibrate bundle's features must come within this many scatter units
+# feature rows that describe the whole run rather than one state
+RUN_STATES = ("cycle", "run")
+
+
+@lru_cache(maxsize=8)
+def key_elements_by_state(joint: str | None = None, cc2_file: str = str(CONFIGS / "cc2.yaml")
+                          ) -> dict[str, tuple[str, ...]]:
+    """C&C² state -> the key elements of configs/cc2.yaml acting in it on the joint preset
+    `joint` (None: all), without those acting in every state (the motor, the gear and the
+    shafts would name every state alike)."""
+    cfg = parse_doc(read_yaml(Path(cc2_file)), Cc2File)
+    here = [ke for ke in cfg.key_elements if joint is None or ke.joints is None or joint in ke.joints]
+    n_states = len(set().union(*(set(ke.states) for ke in here))) if here else 0
+    out: dict[str, list[str]] = {}
+    for ke in here:
+        if len(set(ke.states)) < n_states:
+            for state in ke.states:
+                out.setdefault(state, []).append(f"{ke.kind} {ke.name}")
+    return {state: tuple(v) for state, v in out.items()}
+
+
+def structure_left(loc: pd.DataFrame, calibrated_on: Sequence[str],
+                   steps: Sequence[Mapping], joints: Mapping[str, str | None]) -> list[dict]:
+    """Every feature of a calibrate bundle more than Z_STRUCTURE off after the calibration,
+    largest first: its state, z, the key elements acting there on the bundle's joint
+    (`joints`: bundle -> joint preset) and the parameters the calibration fitted for that
+    state (`steps`: base.per_state)."""
+    if loc is None or not len(loc) or not calibrated_on:
+        return []
+    rows = loc[loc.bundle.isin(list(calibrated_on)) & (loc.z.abs() > Z_STRUCTURE)]
+    out = []
+    for r in rows.reindex(rows.z.abs().sort_values(ascending=False).index).itertuples():
+        state = str(r.state)
+        whole_run = state in RUN_STATES
+        fitted = sorted({p for s in steps for p in s.get("fitted", [])
+                         if whole_run or state in s.get("states", [])})
+        elements = key_elements_by_state(joints.get(r.bundle))
+        out.append({"bundle": r.bundle, "state": state, "feature": r.feature, "z": float(r.z),
+                    "key_elements": [] if whole_run else list(elements.get(state, ())),
+                    "calibrated": fitted})
+    return out
+
+
+def structure_sentence(left: Sequence[Mapping]) -> str:
+    """The report's words for structure_left ('' when nothing is left)."""
+    if not left:
+        return (f"After the base calibration every feature of the calibrate bundles is within "
+                f"{Z_STRUCTURE:g} scatter units.")
+    shown = "; ".join(f"{x['bundle']} {x['state']} {x['feature']} (z {x['z']:+.1f})" for x in left[:6])
+    firsts = {x["state"]: x["key_elements"] for x in reversed(left) if x["state"] not in RUN_STATES}
+    where = "; ".join(f"{s}: {', '.join(ke) or 'no key element of its own'}"
+                      for s, ke in sorted(firsts.items()))
+    return (f"After the base calibration {len(left)} feature(s) of the calibrate bundles stay more "
+            f"than {Z_STRUCTURE:g} scatter units off: {shown}. The calibration fitted "
+            f"{', '.join(sorted({p for x in left for p in x['calibrated']})) or 'nothing'} for "
+            f"these states and could not bring them in: this is structure the base model lacks"
+            + (f" at the key elements of those states ({where})" if where else "")
+            + (" and in how the impacts vary over the run" if any(x["state"] in RUN_STATES
+                                                                  for x in left) else "")
+            + ", not a parameter value; a candidate that absorbs it is not shown to be the "
+            "effect by that.")
