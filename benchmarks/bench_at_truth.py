@@ -110,9 +110,11 @@ def main(argv: list[str] | None = None) -> int:
             out = a.work / (tag if scale == 1 else f"{tag}_x{scale:g}") / f"case_{truth}"
             if not (out / "diagnosis.json").exists():
                 with pinned(truth, answer["parameters"], scale):
+                    # in this process (threads): the pinned vocabulary is module state
                     diagnose_case(case, out, [truth], max_evaluations=a.max_evaluations, boot=a.boot,
                                   calibration_evaluations=a.calibration_evaluations,
-                                  jaw_scatter=a.jaw_scatter, replicates=a.replicates)
+                                  jaw_scatter=a.jaw_scatter, replicates=a.replicates,
+                                  scheduler="threads")
             pins.append({"scale": scale, **row_of(json.loads((out / "diagnosis.json").read_text()), truth)})
             t = pins[-1]
             print(f"{truth:>24s} x {scale:g}: q05 {t.get('delta_chi2_lower')} (credited "

@@ -160,13 +160,15 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
 
 def diagnose_case(case: Path, out: Path, effects: list[str], *, max_evaluations: int, boot: int,
                   calibration_evaluations: int | None, jaw_scatter: float = 0.0, replicates: int = 1,
-                  rtol: float = RTOL, engine: str = DEFAULT_ENGINE) -> None:
+                  rtol: float = RTOL, engine: str = DEFAULT_ENGINE, scheduler: str = "local") -> None:
     """One benchmark diagnosis with the benchmark's options (`calibration_evaluations` None: no
     base calibration); bench_at_truth.py runs its pinned cases through this too, so that they
-    differ from the blind run in the pinned candidate only."""
+    differ from the blind run in the pinned candidate only. `scheduler` "threads": the
+    candidate fits in this process, where a caller's changes to the modules reach them."""
     cal = None if calibration_evaluations is None else BaseCalibrator(max_nfev=calibration_evaluations,
                                                                       engine=engine)
     diagnose(case, out, effects=effects, max_evaluations=max_evaluations, n_boot=boot, calibrator=cal,
+             scheduler=scheduler,
              simulator_factory=partial(default_simulator, jaw_scatter=jaw_scatter, replicates=replicates,
                                        rtol=rtol, engine=engine))
 

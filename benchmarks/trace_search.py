@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     fit.grid_search = traced  # the diagnosis runs its fits on threads of this process
     try:
         diagnose_case(a.case, a.out, [a.effect], max_evaluations=a.max_evaluations, boot=a.boot,
-                      calibration_evaluations=a.calibration_evaluations)
+                      calibration_evaluations=a.calibration_evaluations, scheduler="threads")
     finally:
         fit.grid_search = search
     write_text(a.out / "search_trace.json", json.dumps(calls, indent=1))
