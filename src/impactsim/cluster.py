@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from typing import Any
 
-SCHEDULERS = ("local", "threads", "sync")
 SCHEDULER_HELP = ("where the work runs: local (a Dask LocalCluster of --workers processes, the "
                   "default), threads (one process), sync (no Dask) or a Dask scheduler's address "
                   "(tcp://host:port)")

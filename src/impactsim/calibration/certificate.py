@@ -15,16 +15,12 @@ from .scatter import fmu_params_for_seed
 def final_certificates(cfg: CalibrationConfig, values: dict[str, float], speeds: Iterable[str],
                        duration: float | None = None) -> dict[str, dict[str, Any]]:
     """Per speed, the certificate of the run at `values` with the first Monte-Carlo seed's
-    draws (`cfg.runs.seed0`), the impacts after the engine's run-up; the per-impact list is
-    left out (its headline numbers say what it holds)."""
+    draws (`cfg.runs.seed0`), the impacts after the engine's run-up."""
     engine = cfg.make_engine()
     seed = cfg.runs.seed0
     params = fmu_params_for_seed(values, seed, cfg.uniform())
-    out = {}
-    for speed in speeds:
-        cert = engine.certificate(params, speed, duration or cfg.runs.duration, seed)
-        out[speed] = {k: v for k, v in cert.items() if k != "peaks"}
-    return out
+    return {speed: engine.certificate(params, speed, duration or cfg.runs.duration, seed)
+            for speed in speeds}
 
 
 def certificate_line(certs: dict[str, dict[str, Any]]) -> str:

@@ -35,6 +35,12 @@ HAMMER_OUTPUTS = ["measured_torque", "motor_speed", "hammer_speed", "anvil_speed
                   "engagement", "top_force", "spring_force"]
 
 
+def uncoupled(fmu: str) -> dict[str, Any]:
+    """The certificate of a run of one combined FMU: nothing is coupled, so nothing to certify."""
+    return {"method": "none", "fmu": fmu,
+            "reason": "one FMU holds tool and rig: no coupling between FMUs to certify"}
+
+
 class EngineError(RuntimeError):
     """An evaluation that failed (FMU error, non-finite output); message names FMU and parameters."""
 
@@ -74,10 +80,17 @@ class EngineBase(ABC):
         """{"time": grid, output: values on it} of one run."""
 
     @abstractmethod
+    def certified(self, params: dict[str, float], speed: str, duration: float,
+                  seed: int | None, outputs: list[str], stop_at: StopAt | None = None
+                  ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """One run as `simulate` gives it, with its coupling-error certificate (what the
+        co-simulation alone adds to its torque peaks; headline numbers, no per-impact list),
+        for the runs a result is reported from."""
+
     def certificate(self, params: dict[str, float], speed: str, duration: float,
                     seed: int | None, stop_at: StopAt | None = None) -> dict[str, Any]:
-        """The coupling-error certificate of one run (what the co-simulation alone adds to its
-        torque peaks), for the runs a result is reported from."""
+        """The certificate of one run (`certified` recording the torque only)."""
+        return self.certified(params, speed, duration, seed, [self.torque_output], stop_at)[1]
 
     def evaluate(self, params: dict[str, float], speed: str, duration: float,
                  seed: int | None) -> tuple[pd.DataFrame, dict[str, float]]:
@@ -111,10 +124,16 @@ class FmuEngine(EngineBase):
             raise EngineError(f"{self.fmu}: no parameter(s) {bad}; the FMU has e.g. "
                               f"{sorted(known)[:8]} ... (see modelica/README.md)")
 
+    def certified(self, params: dict[str, float], speed: str, duration: float,
+                  seed: int | None, outputs: list[str], stop_at: StopAt | None = None
+                  ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        if stop_at is not None:
+            raise EngineError(f"{Path(self.fmu).name}: the combined FMU's engine has no stop condition")
+        return self.simulate(params, speed, duration, seed, outputs), uncoupled(Path(self.fmu).name)
+
     def certificate(self, params: dict[str, float], speed: str, duration: float,
                     seed: int | None, stop_at: StopAt | None = None) -> dict[str, Any]:
-        return {"method": "none", "fmu": Path(self.fmu).name,
-                "reason": "one FMU holds tool and rig: no coupling between FMUs to certify"}
+        return uncoupled(Path(self.fmu).name)  # known without running it
 
     def simulate(self, params: dict[str, float], speed: str, duration: float,
                  seed: int | None, outputs: list[str]) -> dict[str, np.ndarray]:
@@ -238,16 +257,19 @@ class MasterEngine(EngineBase):
         except CoSimulationError as e:
             raise EngineError(f"system at speed={speed}, params={params}: {e}") from e
 
-    def certificate(self, params: dict[str, float], speed: str, duration: float,
-                    seed: int | None, stop_at: StopAt | None = None) -> dict[str, Any]:
-        """The run's certificate (master.certificate.summarise: local where the master keeps
-        states, else the re-run) for the impacts after `t_settle`."""
+    def certified(self, params: dict[str, float], speed: str, duration: float,
+                  seed: int | None, outputs: list[str], stop_at: StopAt | None = None
+                  ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """The run with its certificate (master.certificate.summarise: local where the master
+        keeps states, else the re-run) for the impacts after `t_settle`."""
         from ..master.certificate import summarise
 
-        spec, res, refs = self._run(params, speed, duration, seed, [self.torque_output], stop_at,
-                                    certify=True)
+        outputs = list(dict.fromkeys([self.torque_output, *outputs]))
+        spec, res, refs = self._run(params, speed, duration, seed, outputs, stop_at, certify=True)
         cert = summarise(spec, res, refs[self.torque_output], t_min=self.t_settle)
-        return {**cert, "speed": speed, "duration_s": duration}
+        cert = {k: v for k, v in cert.items() if k != "peaks"}
+        return self._on_grid(spec, res, refs, params), {**cert, "speed": speed,
+                                                         "duration_s": duration}
 
     def simulate(self, params: dict[str, float], speed: str, duration: float,
                  seed: int | None, outputs: list[str], stop_at: StopAt | None = None
@@ -255,6 +277,11 @@ class MasterEngine(EngineBase):
         """`stop_at`: end `margin_s` after output `name` first reaches `level` (the grid then
         ends there), as cs_recording's."""
         spec, res, refs = self._run(params, speed, duration, seed, outputs, stop_at)
+        return self._on_grid(spec, res, refs, params)
+
+    def _on_grid(self, spec: Any, res: Any, refs: dict[str, str], params: dict[str, float]
+                 ) -> dict[str, np.ndarray]:
+        """The recorded outputs interpolated onto the `output_interval` grid."""
         end = float(res.time[-1]) - spec.start_time  # the stop condition may end it early
         grid = spec.start_time + self.output_interval * np.arange(
             int(np.floor(end / self.output_interval * (1 + 1e-12))) + 1)

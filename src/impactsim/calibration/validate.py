@@ -85,8 +85,8 @@ def bolted_joint(values: dict[str, float], out: Path, duration: float = 0.8,
         eng = FmuEngine(fmu=FMUS / "HammerOnBoltedJoint.fmu", t_settle=0.0)
     known = eng.parameters()
     params = {k: v for k, v in fmu_params_for_seed(values, None).items() if k in known}
-    res = eng.simulate(params, "medium", duration, None,
-                       ["preload", "thread_torque", "measured_torque", "motor_speed"])
+    res, certificate = eng.certified(params, "medium", duration, None,
+                                     ["preload", "thread_torque", "measured_torque", "motor_speed"])
     t, F, tt = res["time"], res["preload"], res["thread_torque"]
     hit = np.flatnonzero(F >= 25e3)
     t25 = float(t[hit[0]]) if hit.size else math.nan
@@ -132,8 +132,7 @@ def bolted_joint(values: dict[str, float], out: Path, duration: float = 0.8,
             "motor_rpm_tightening": rpm, "n_impacts": int(len(pulses)),
             "thread_torque_maxima": maxima, "maxima_trend": trend, "final_preload_N": float(F[-1]),
             "parameters": params,
-            "certificate": {k: v for k, v in eng.certificate(params, "medium", duration, None).items()
-                            if k != "peaks"}}
+            "certificate": certificate}
     write_text(out / "bolted_joint_medium.json", json.dumps(_json_safe(data), indent=2))
     return data
 

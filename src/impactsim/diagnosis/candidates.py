@@ -293,12 +293,12 @@ def refit_of(rigs: set[str], base_params: Mapping[str, float], engine: str
 def fit_candidates(case: Case, measured: Mapping[str, Features], metas: Mapping[str, BundleMeta],
                    noise: Mapping[str, Mapping[str, float]], base: BaseRun,
                    sigma: Mapping[str, pd.Series], names: list[str], missing: list[str], *,
-                   status: FitProgress, max_evaluations: int, refit_base: bool, workers: int,
-                   scheduler: str, progress: bool) -> CandidateResults:
+                   rigs: set[str], status: FitProgress, max_evaluations: int, refit_base: bool,
+                   workers: int, scheduler: str, progress: bool) -> CandidateResults:
     """The control, then every candidate of `names` (the costliest first, so that no worker
     idles at the end while one long fit runs alone) on the `scheduler`'s cluster, then the
-    control at the best base values any fit found (CandidateFits.best_control)."""
-    rigs = {metas[b].rig for b in case.names("calibrate", "diagnose") if b in measured}
+    control at the best base values any fit found (CandidateFits.best_control). `rigs`: those
+    of the fitting bundles, whose base structure the fits re-fit."""
     refit = (refit_of(rigs, base.parameters, getattr(base.simulate, "engine", DEFAULT_ENGINE))
              if refit_base else {})
     fits = CandidateFits(case, measured, metas, noise, base.features, base.parameters, sigma,

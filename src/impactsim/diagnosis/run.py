@@ -165,7 +165,8 @@ def _candidate_effects(case: Case, measured: Mapping[str, Features], metas: Mapp
     names = [n for n in names if rigs & set(EFFECTS[n].rigs)]
     ident = checked(case, names, base, measured, metas, noise, status)
     fitted = fit_candidates(case, measured, metas, noise, base, sigma,
-                            [n for n in names if ident[n].identifiable], missing, status=status,
+                            [n for n in names if ident[n].identifiable], missing, rigs=rigs,
+                            status=status,
                             max_evaluations=max_evaluations, refit_base=refit_base,
                             workers=workers, scheduler=scheduler, progress=progress)
     d = decide(case, measured, base.features, sigma, fitted, ident, n_boot)

@@ -125,6 +125,15 @@ def _start(run: BundleRun, names: frozenset[str] | set[str], params: Mapping[str
     return {k: (bool(v) if k.split(".")[-1] in _FLAGS else v) for k, v in start.items() if k in names}
 
 
+def _stop(run: BundleRun) -> StopAt | None:
+    """Where the rig stops the tool: `stop_margin_s` after the preload first reaches
+    `stop_preload_N` (a rig with a preload output only)."""
+    preload = RIG_OUTPUTS[run.rig].get("preload_N")
+    if run.stop_preload_N is None or preload is None:
+        return None
+    return StopAt(preload, run.stop_preload_N, run.stop_margin_s)
+
+
 @dataclass
 class FmuSimulator:
     runs: dict[str, BundleRun]
@@ -140,9 +149,7 @@ class FmuSimulator:
                 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         run = self.runs[bundle]
         outs = RIG_OUTPUTS[run.rig]
-        stop = None
-        if run.stop_preload_N is not None and "preload_N" in outs:
-            stop = StopAt(outs["preload_N"], run.stop_preload_N, run.stop_margin_s)
+        stop = _stop(run)
         if self.engine == "master":
             label, (time, res) = f"the system ({self._engine(run.rig).joint})", self._system_run(
                 bundle, params, extra, list(outs.values()), stop)
@@ -198,22 +205,28 @@ class FmuSimulator:
         run = self.runs[bundle]
         eng = self._engine(run.rig)
         try:
-            start = _start(run, set(eng.parameters()), params, extra)
-            res = eng.simulate({k: float(v) for k, v in start.items()}, run.speed, run.duration_s,
+            res = eng.simulate(self._system_start(run, params, extra), run.speed, run.duration_s,
                                None, outputs, stop_at=stop)
         except EngineError as e:
             raise SimulationError(f"the system ({eng.joint}) for bundle {bundle}: {e}") from e
         return res["time"], res
+
+    def _system_start(self, run: BundleRun, params: Mapping[str, float],
+                      extra: Mapping[str, float] | None) -> dict[str, float]:
+        """The values of one run for the system's FMUs (by the combined FMU's names)."""
+        start = _start(run, set(self._engine(run.rig).parameters()), params, extra)
+        return {k: float(v) for k, v in start.items()}
 
     def certificate(self, params: Mapping[str, float], bundles: Sequence[str]
                     ) -> dict[str, dict]:
         """Per bundle, the coupling-error certificate of its run at `params` (engine master:
         MasterEngine.certificate, each impact again from its kept state; engine fmu: one FMU
         holds tool and rig, nothing is coupled). A bundle with replicate runs: its first."""
+        from ..calibration.engine import uncoupled
+
         names = [b for b in bundles if b in self.runs]
         if self.engine != "master":
-            return {b: {"method": "none", "reason": f"{RIG_FMU[self.runs[b].rig]} holds tool and "
-                        "rig: no coupling between FMUs to certify"} for b in names}
+            return {b: uncoupled(RIG_FMU[self.runs[b].rig]) for b in names}
         with ThreadPoolExecutor(max_workers=max(1, self.workers)) as pool:
             certs = list(pool.map(lambda b: self._certify(b, params), names))
         return dict(zip(names, certs))
@@ -223,16 +236,11 @@ class FmuSimulator:
 
         run = self.runs[bundle]
         eng = self._engine(run.rig)
-        outs = RIG_OUTPUTS[run.rig]
-        stop = (StopAt(outs["preload_N"], run.stop_preload_N, run.stop_margin_s)
-                if run.stop_preload_N is not None else None)
-        start = _start(run, set(eng.parameters()), params, (run.replicates or (None,))[0])
+        start = self._system_start(run, params, (run.replicates or (None,))[0])
         try:
-            cert = eng.certificate({k: float(v) for k, v in start.items()}, run.speed,
-                                   run.duration_s, None, stop_at=stop)
+            return eng.certificate(start, run.speed, run.duration_s, None, stop_at=_stop(run))
         except EngineError as e:
             raise SimulationError(f"the system ({eng.joint}) for bundle {bundle}: {e}") from e
-        return {k: v for k, v in cert.items() if k != "peaks"}
 
     def __call__(self, params: Mapping[str, float], bundles: Sequence[str] | None = None
                  ) -> dict[str, tuple[np.ndarray, dict[str, np.ndarray]] | list]:
