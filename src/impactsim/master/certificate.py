@@ -235,6 +235,14 @@ def certify_local(check: LocalCheck, kept: list[tuple[float, Any, np.ndarray]],
                          "error": i.error, "run_peak": i.run_peak} for i in impacts]}
 
 
+def _error_stats(err: np.ndarray, rel: np.ndarray) -> dict[str, float]:
+    """The largest absolute and the largest and mean relative error of the reported peaks."""
+    nan = float("nan")
+    return {"max_abs_error": float(err.max()) if err.size else nan,
+            "max_rel_error": float(rel.max()) if rel.size else nan,
+            "mean_rel_error": float(rel.mean()) if rel.size else nan}
+
+
 def summarise_local(local: dict[str, Any], t_min: float = 0.0,
                     tolerance: float = 5e-3) -> dict[str, Any]:
     """Headline numbers of a local certificate (`certify_local`'s dict) for the impacts that
@@ -245,9 +253,7 @@ def summarise_local(local: dict[str, Any], t_min: float = 0.0,
     replay = np.array([abs(i["peak"] - i["run_peak"]) / max(abs(i["run_peak"]), 1e-300)
                        for i in rep])
     out = {"signal": local["signal"], "method": local["method"], "n_peaks": len(rep),
-           "max_abs_error": max((abs(i["error"]) for i in rep), default=float("nan")),
-           "max_rel_error": float(rel.max()) if rel.size else float("nan"),
-           "mean_rel_error": float(rel.mean()) if rel.size else float("nan"),
+           **_error_stats(np.array([abs(i["error"]) for i in rep]), rel),
            "max_rel_replay_difference": float(replay.max()) if replay.size else float("nan"),
            "reference_wall_time": local["wall_time"],
            "all_peaks": {"n_peaks": local["n_impacts"], "max_abs_error": local["max_abs_error"],
@@ -277,10 +283,8 @@ def summarise(system: SystemSpec, result: Result, signal: str, method: str = "lo
     err = np.array([abs(p.error) for p in rep])
     rel = np.array([abs(p.error) / max(abs(p.reference), 1e-300) for p in rep])
     out = {"signal": cert.signal, "method": cert.method, "n_peaks": len(rep),
-           "max_abs_error": float(err.max()) if err.size else float("nan"),
-           "max_rel_error": float(rel.max()) if rel.size else float("nan"),
-           "mean_rel_error": float(rel.mean()) if rel.size else float("nan"),
-           "unmatched": cert.unmatched, "reference_wall_time": cert.reference_wall_time,
+           **_error_stats(err, rel), "unmatched": cert.unmatched,
+           "reference_wall_time": cert.reference_wall_time,
            "all_peaks": {"n_peaks": cert.n_peaks, "max_abs_error": cert.max_abs_error,
                          "max_rel_error": cert.max_rel_error},
            "peaks": [asdict(p) for p in cert.peaks]}
