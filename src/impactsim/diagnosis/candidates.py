@@ -248,11 +248,11 @@ class CandidateFits:
             hold_on, kept_h = self.acting(set(eff.rigs) | self.refit_rigs, self.hold)
             res = self._fit(eff, fit_on, self.base_params, max_evaluations=n_eval, refit=self.refit,
                             profile=prof, profile_bundles=self.case.calibrate)
-            segs, hold_f = self.holdout_run({**self.base_params, eff.flag: 1.0, **res.parameters}, hold_on)
+            segs, hold_f = self.holdout_run(eff.on(self.base_params, res.parameters), hold_on)
             feats = {**kept, **kept_h, **res.features, **hold_f}
             ref = None
             if res.reference is not None:  # the magnitude-0 point of a profiled fit (ranking.py)
-                _, zero = self.holdout_run({**self.base_params, eff.flag: 1.0, **res.reference}, hold_on)
+                _, zero = self.holdout_run(eff.on(self.base_params, res.reference), hold_on)
                 ref = {**kept, **kept_h, **res.reference_features, **zero}
             return name, (feats, res.parameters, segs, ref)
         except (SimulationError, ValueError) as e:
@@ -266,7 +266,7 @@ class CandidateFits:
         """The holdout prediction of candidate `name` at its own parameters `p` (stability.py)."""
         eff = EFFECTS[name]
         hold_on, _ = self.acting(set(eff.rigs) | self.refit_rigs, self.hold)
-        return lambda p: self.holdout_run({**self.base_params, eff.flag: 1.0, **p}, hold_on)[1]
+        return lambda p: self.holdout_run(eff.on(self.base_params, p), hold_on)[1]
 
 
 @dataclass

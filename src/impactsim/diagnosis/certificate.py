@@ -22,7 +22,7 @@ def certificates(case: Case, base: BaseRun, d: Decision, progress: bool) -> dict
         return {"base": {"method": "none", "reason": "the simulator certifies no runs"}}
     runs = {"base": dict(base.parameters)}
     if d.verdict in d.parameters:
-        runs[d.verdict] = {**base.parameters, EFFECTS[d.verdict].flag: 1.0, **d.parameters[d.verdict]}
+        runs[d.verdict] = EFFECTS[d.verdict].on(base.parameters, d.parameters[d.verdict])
     out: dict[str, dict] = {}
     for label, params in tqdm(runs.items(), desc="coupling-error certificate", disable=not progress):
         try:

@@ -23,6 +23,10 @@ class Effect:
     # `calibrate` bundles; profiled (re-fitted for every value of the effect's own parameters)
     profile: tuple[str, ...] = ()
 
+    def on(self, base: Mapping[str, float], values: Mapping[str, float]) -> dict[str, float]:
+        """The parameters of a run with this effect switched on at `values` over `base`."""
+        return {**base, self.flag: 1.0, **values}
+
 
 # names and key elements: ../shared/specs/diagnosis.md; flags and parameters: modelica/README.md
 EFFECTS: dict[str, Effect] = {e.name: e for e in [

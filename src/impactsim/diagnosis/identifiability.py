@@ -100,7 +100,7 @@ def check(names: Sequence[str], simulate: Callable, base_params: Mapping[str, fl
     for name in names:
         effect = EFFECTS[name]
         on = [b for b in bundles if metas[b].rig in effect.rigs]
-        params = {**base_params, effect.flag: 1.0, **{p: v[0] for p, v in effect.parameters.items()}}
+        params = effect.on(base_params, {p: v[0] for p, v in effect.parameters.items()})
         sim = features(params, on)
         out[name] = _verdict(name, _shifts(measured, base, sim, SIGNATURE_ROWS[name]), redraw)
     return out
