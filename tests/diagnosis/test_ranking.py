@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from impactsim.diagnosis import effects
 from impactsim.diagnosis.effects import EFFECTS
 from impactsim.diagnosis.features import compute_features
 from impactsim.diagnosis.ranking import rank_candidates
@@ -199,3 +200,24 @@ def test_the_fitting_bundles_do_not_overrule_a_holdout_that_can_choose(sides, mo
     t = r.table.set_index("effect")
     assert r.verdict == "A" and not t.loc["B", "within_margin"]
     assert t.evidence_all_bundles.isna().all()
+
+
+def test_structure_left_on_the_calibrate_bundle_is_not_credited(sides) -> None:
+    """The measurement rings after each pulse on every bundle, the base does not, and `d1` is
+    the calibrate bundle: its ringing is more than 2 scatter units off after the calibration,
+    i.e. structure. A torsion-mode fit that rings on every bundle explains that structure where
+    it was found and is credited for it on the holdout; one whose fit leaves `d1` as the base
+    has it, ringing only on the other bundles, is not credited on those rows (structure_rows),
+    though its holdout is the same."""
+    meas, ring, base = side(0.0, 25.0, 900), sides["ring"], sides["base"]
+    kw = dict(diagnose=["d1"], holdout=["h1", "h2"], n_boot=100, calibrate=["d1"])
+    whole = rank_candidates(meas, base, {"anvil_torsion_mode": ring}, **kw).table.iloc[0]
+    elsewhere = {"d1": base["d1"], "h1": ring["h1"], "h2": ring["h2"]}
+    r = rank_candidates(meas, base, {"anvil_torsion_mode": elsewhere}, **kw)
+    part = r.table.iloc[0]
+    assert whole.significant and whole.structure_rows == []
+    assert part.delta_chi2 == pytest.approx(whole.delta_chi2)  # the same holdout
+    assert part.structure_rows and set(part.structure_rows) <= {
+        f"{s}/{f}" for s, f in effects.SIGNATURE_ROWS["anvil_torsion_mode"]}
+    assert part.delta_chi2_signature < 0.5 * whole.delta_chi2_signature
+    assert r.verdict == "none" and not part.significant

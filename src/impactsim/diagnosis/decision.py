@@ -51,7 +51,8 @@ def decide(case: Case, measured: Mapping[str, Features], base: Mapping[str, Feat
     control = fits.control["features"] if fits.control else None
     rk = rank_candidates(measured, base, fitted.features, diagnose=case.diagnose,
                          holdout=fits.hold, parameters=fitted.parameters, n_boot=n_boot,
-                         sigma=sigma, control=control, references=fitted.references)
+                         sigma=sigma, control=control, references=fitted.references,
+                         calibrate=case.calibrate)
     d.ranking, d.verdict = rk.table, rk.verdict
     d.tables.update({n: localise(measured, f, sigma) for n, f in fitted.features.items()})
     return d

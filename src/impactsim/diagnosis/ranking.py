@@ -2,27 +2,30 @@
 
 Significance rule (`rank_candidates`, statistics in stats.py). Every row's sigma comes from the
 measurement and the *base* simulation, fixed for all candidates. "Before" is the base model, or,
-when base parameters are re-fitted (BASE_REFIT), the control that re-fits only those (at the best
-no-effect point of its own fit and of every candidate's re-fitted values, run.py). A candidate
-is credited only where its physics is expected to show: delta chi² = chi²_before - chi²_after
-over the holdout rows of its SIGNATURE_ROWS (the spec's "where it should show", as features),
-finite on both sides, with its sampling distribution by a bootstrap over the measured impacts
-only (simulations fixed; a censored row keeps its bounded point z). A candidate is *significant*
-if the lower `alpha` quantile (5 %) of that credited delta chi² is at least MIN_DELTA_CHI2 and at
-least MIN_FRACTION of the before-model's chi² on those rows (the spec's "explains a significant
-part of the gap": a real effect explains much of the gap where it acts, a candidate nibbling at
-a structural mismatch 2 % of it), the before-model's chi² on those rows exceeds the upper
-`alpha` quantile of chi² with N degrees of freedom (there is a gap beyond noise where it acts),
-and it does not make the holdout as a whole worse (delta chi² over all holdout rows > 0). A
-candidate that re-calibrates a base parameter with its effect on (fit.py, profile) has a freedom
-the control lacks: at magnitude 0 it is the control with that parameter fitted again by another
-objective, which on ex_none alone won the verdict (battery_sag at sag 0, motor.d_m 0.00131
-against the calibration's 0.00197). Against that magnitude-0 point its credited delta chi² must
-be at least MIN_DELTA_CHI2 with a lower `alpha` quantile above 0: the effect adds something the
-re-calibration does not. (The full test there, size and fraction at the quantile, was too
-strict: on the project's jaw-edge case the re-calibrated jaw damping alone explains part of the
-weak-impact rows, and the fitted edge contact, within 15 % of the truth, added 27.7 with a
-quantile of 7.3.)
+when base parameters are re-fitted (BASE_REFIT), the control that re-fits only those (at the
+best no-effect point of its own fit and of every candidate's re-fitted values, run.py). A
+candidate is credited only where its physics is expected to show: delta chi² = chi²_before -
+chi²_after over the holdout rows of its SIGNATURE_ROWS (the spec's "where it should show", as
+features), finite on both sides, without the rows that are structure on the calibrate bundles
+and that its fit leaves there (structure.py: what the base calibration cannot bring within 2
+scatter units is a law the base model lacks, and a candidate that moves such a row elsewhere but
+not where it was found absorbs that law rather than showing its own), with its sampling
+distribution by a bootstrap over the measured impacts only (simulations fixed; a censored row
+keeps its bounded point z). A candidate is *significant* if the lower `alpha` quantile (5 %) of
+that credited delta chi² is at least MIN_DELTA_CHI2 and at least MIN_FRACTION of the
+before-model's chi² on those rows (the spec's "explains a significant part of the gap": a real
+effect explains much of the gap where it acts, a candidate nibbling at a structural mismatch 2 %
+of it), the before-model's chi² on those rows exceeds the upper `alpha` quantile of chi² with N
+degrees of freedom (there is a gap beyond noise where it acts), and it does not make the holdout
+as a whole worse (delta chi² over all holdout rows > 0). A candidate that re-calibrates a base
+parameter with its effect on (fit.py, profile) has a freedom the control lacks: at magnitude 0
+it is the control with that parameter fitted again by another objective, which on ex_none alone
+won the verdict (battery_sag at sag 0, motor.d_m 0.00131 against the calibration's 0.00197).
+Against that magnitude-0 point its credited delta chi² must be at least MIN_DELTA_CHI2 with a
+lower `alpha` quantile above 0: the effect adds something the re-calibration does not. (The full
+test there, size and fraction at the quantile, was too strict: on the project's jaw-edge case
+the re-calibrated jaw damping alone explains part of the weak-impact rows, and the fitted edge
+contact, within 15 % of the truth, added 27.7 with a quantile of 7.3.)
 
 Why credit only the signature: data from another simulator or a real tool never fit the base
 exactly (examples: chi²/N of 35-50 on the holdout), and any candidate with a free parameter
@@ -46,7 +49,7 @@ stats.py over all rows and reduction = 1 - G_after / G_before.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -58,6 +61,7 @@ from .effects import EFFECTS, SIGNATURE_ROWS, rows_mask, signature_mask
 from .features import Features
 from .localisation import gap, localise
 from .stats import delta_chi2, measured_replicates, reduction, sigmas
+from .structure import unexplained
 
 
 @dataclass
@@ -105,7 +109,8 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
                     min_fraction: float = MIN_FRACTION, seed: int = 0,
                     control: Mapping[str, Features] | None = None,
                     sigma: Mapping[str, pd.Series] | None = None,
-                    references: Mapping[str, Mapping[str, Features]] | None = None) -> Ranking:
+                    references: Mapping[str, Mapping[str, Features]] | None = None,
+                    calibrate: Sequence[str] = ()) -> Ranking:
     """Rank candidate effects by their credited holdout delta chi²; see the module docstring for
     the rule. `base` and every `candidates[name]` map bundle names (diagnose + holdout) to the
     simulated features of the base model and of the base model + that effect (fitted).
@@ -115,7 +120,10 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
     None: from `base` (never from a candidate or the control). `references[name]`: the features
     of a profiled candidate at magnitude 0 with its base parameter re-calibrated (fit.py); such
     a candidate must also improve on it (module docstring), so that the re-calibration, which
-    the control does not have, earns it nothing (columns *_vs_recalibrated)."""
+    the control does not have, earns it nothing (columns *_vs_recalibrated). `calibrate`: the
+    calibrate bundles, whose features `base`, `control` and the candidates carry too; a
+    signature row that is structure there (structure.py) and that a candidate leaves there is
+    not credited to it (column structure_rows)."""
     sig = sigma if sigma is not None else sigmas(measured, base)
     ref = control if control is not None else base
     holdout = [b for b in holdout if b in measured and b in ref]
@@ -123,12 +131,14 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
     gd0, gh0 = gap(t0, diagnose), gap(t0, holdout)
     # one set of measured resamples for every candidate: paired replicates
     reps = {b: measured_replicates(measured[b], seed, n_boot) for b in holdout}
-    rows, boots, tables = [], {}, {}
+    rows, boots, tables, left = [], {}, {}, {}
     for name, feats in candidates.items():
         t1 = tables[name] = localise(measured, feats, sig)
+        left[name] = unexplained(t0, t1, calibrate) & SIGNATURE_ROWS.get(name, frozenset())
         gh1, gd1 = gap(t1, holdout), gap(t1, diagnose)
         total = delta_chi2(measured, t0, t1, reps, holdout)
-        dc = delta_chi2(measured, t0[signature_mask(t0, name)], t1[signature_mask(t1, name)], reps, holdout)
+        dc = delta_chi2(measured, t0[_credited(t0, name, left[name])], t1[_credited(t1, name, left[name])],
+                        reps, holdout)
         boots[name] = dc["boot"]
         lower = float(np.quantile(dc["boot"], alpha)) if n_boot and dc["n_rows"] else np.nan
         crit = float(stats.chi2.ppf(1 - alpha, dc["n_rows"])) if dc["n_rows"] else np.inf
@@ -136,8 +146,8 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
         vs_ref = {}
         if references and name in references:
             tr = localise(measured, references[name], sig)
-            dr = delta_chi2(measured, tr[signature_mask(tr, name)], t1[signature_mask(t1, name)],
-                            reps, holdout)
+            dr = delta_chi2(measured, tr[_credited(tr, name, left[name])],
+                            t1[_credited(t1, name, left[name])], reps, holdout)
             lower_r = float(np.quantile(dr["boot"], alpha)) if n_boot and dr["n_rows"] else np.nan
             vs_ref = {"delta_chi2_signature_vs_recalibrated": dr["delta_chi2"],
                       "delta_chi2_lower_vs_recalibrated": lower_r}
@@ -150,7 +160,8 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
                      "n_rows_holdout": total["n_rows"], "delta_chi2": total["delta_chi2"],
                      "n_rows_signature": dc["n_rows"], "chi2_signature_before": dc["chi2_before"],
                      "chi2_critical": crit, "delta_chi2_signature": dc["delta_chi2"],
-                     "delta_chi2_lower": lower, "delta_chi2_threshold": threshold, **vs_ref})
+                     "delta_chi2_lower": lower, "delta_chi2_threshold": threshold,
+                     "structure_rows": [f"{st}/{f}" for st, f in sorted(left[name])], **vs_ref})
         rows[-1]["significant"] = not failed_parts(rows[-1], min_delta_chi2)
     table = pd.DataFrame(rows)
     boot = pd.DataFrame(boots)
@@ -169,15 +180,19 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
     def close_to(best: str) -> list[bool]:
         # ambiguity is about the verdict: with none significant there is no best to be close to
         return [bool(n != best and bool(table.significant.iloc[0])
-                     and _margin(measured, tables[best], tables[n], best, n, reps, holdout, alpha) <= 0)
+                     and _margin(measured, tables[best], tables[n], credited(best) | credited(n),
+                                 reps, holdout, alpha) <= 0)
                 for n in table.effect]
+
+    def credited(name: str) -> frozenset[tuple[str, str]]:
+        return SIGNATURE_ROWS.get(name, frozenset()) - left[name]
 
     best = str(table.effect.iloc[0])
     table["within_margin"] = close_to(best)
     tied = [best] + [n for n, s, w in zip(table.effect, table.significant, table.within_margin) if s and w]
     table["evidence_all_bundles"] = np.nan
     if len(tied) > 1:
-        evidence = _evidence(tables, tied, parameters or {})
+        evidence = _evidence(tables, tied, parameters or {}, credited)
         table["evidence_all_bundles"] = [evidence.get(n, np.nan) for n in table.effect]
         winner = min(tied, key=lambda n: (evidence[n], tied.index(n)))
         if winner != best:
@@ -189,16 +204,23 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
     return Ranking(table, verdict, rule, boot)
 
 
+def _credited(table: pd.DataFrame, name: str, structure: frozenset[tuple[str, str]]) -> np.ndarray:
+    """The rows of a localisation table a candidate is credited on: its signature without the
+    structure rows it leaves on the calibrate bundles."""
+    return signature_mask(table, name) & ~rows_mask(table, structure)
+
+
 def _evidence(tables: Mapping[str, pd.DataFrame], tied: Sequence[str],
-              parameters: Mapping[str, Mapping[str, float]]) -> dict[str, float]:
+              parameters: Mapping[str, Mapping[str, float]],
+              credited: Callable[[str], frozenset[tuple[str, str]]]) -> dict[str, float]:
     """chi² + 2 k (Akaike) of each tied candidate over every bundle (calibrate, diagnose and
-    holdout), on the rows of all their signatures together that are finite for each of them; k is
+    holdout), on the rows credited to any of them that are finite for each of them; k is
     the number of its fitted parameters. Why: the holdout cannot tell them apart (within the
     margin), and the fitting bundles then carry the evidence the holdout lacks. Both were fitted
     there, and the penalty levels a difference in their freedom. On the
     fourth benchmark set's TFP case the holdout put a Stribeck fit ahead (chi² 14.3 against 20.8
     on these rows) while on the diagnose bundles the Stribeck fit left 30.8 and TFP 6.4."""
-    rows = frozenset().union(*(SIGNATURE_ROWS.get(n, frozenset()) for n in tied))
+    rows = frozenset().union(*(credited(n) for n in tied))
     key = ["bundle", "state", "feature"]
     z = None
     for n in tied:
@@ -209,15 +231,15 @@ def _evidence(tables: Mapping[str, pd.DataFrame], tied: Sequence[str],
             for n in tied}
 
 
-def _margin(measured: Mapping[str, Features], t_best: pd.DataFrame, t_other: pd.DataFrame, best: str,
-            other: str, reps: Mapping[str, np.ndarray], holdout: Sequence[str], alpha: float) -> float:
-    """Lower `alpha` quantile of chi²(other) - chi²(best) over the holdout rows in the union of
-    both signatures, paired bootstrap. Both are judged on the same rows: comparing each one's own
+def _margin(measured: Mapping[str, Features], t_best: pd.DataFrame, t_other: pd.DataFrame,
+            rows: frozenset[tuple[str, str]], reps: Mapping[str, np.ndarray], holdout: Sequence[str],
+            alpha: float) -> float:
+    """Lower `alpha` quantile of chi²(other) - chi²(best) over the holdout `rows` (those credited
+    to either: the union of both signatures), paired bootstrap; no rows: all. Both are judged on
+    the same rows: comparing each one's own
     credited delta chi² let a Stribeck fit to friction-rising-with-preload data tie with the
     truth by improving the one row the two signatures share, while it did nothing on the
     truth's other rows."""
-    rows = SIGNATURE_ROWS.get(best, frozenset()) | SIGNATURE_ROWS.get(other, frozenset())
-
     def on(t: pd.DataFrame) -> pd.DataFrame:
         return t[rows_mask(t, rows)] if rows else t
 
@@ -227,8 +249,11 @@ def _margin(measured: Mapping[str, Features], t_best: pd.DataFrame, t_other: pd.
 
 RULE = ("credited delta chi² = chi²_before - chi²_after over the holdout rows where the candidate's "
         "physics is expected to show (its signature features, listed with the ranking; z in standard "
-        "errors, sigma from the base simulation), bootstrap over the measured impacts only (impact "
-        "cycles of every holdout bundle resampled with replacement, simulations fixed): a candidate is "
+        "errors, sigma from the base simulation), without the rows that stay more than 2 scatter units "
+        "off on the calibrate bundles after the base calibration (structure the base model lacks) "
+        "unless the candidate's fit brings them within 2 there too (structure_rows), bootstrap over "
+        "the measured impacts only (impact cycles of every holdout bundle resampled with replacement, "
+        "simulations fixed): a candidate is "
         "significant if the {alpha:.0%} quantile of its credited delta chi² is at least "
         "{min_delta_chi2:g} and at least {min_fraction:.0%} of chi²_before on those rows (it explains a "
         "significant part of the gap where it acts), chi²_before on those rows exceeds the {alpha:.0%} "

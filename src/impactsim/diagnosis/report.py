@@ -135,7 +135,9 @@ def build_document(case: str, *, calibrated_on: Sequence[str], parameters: Mappi
                 # beyond the spec: the significance statistics (ranking.RULE)
                 **{k: (_num(getattr(r, k)) if k != "significant" and k != "within_margin"
                        else bool(getattr(r, k)))
-                   for k in RANK_EXTRA if hasattr(r, k)}, "identifiable": True})
+                   for k in RANK_EXTRA if hasattr(r, k)},
+                **({"structure_rows": list(r.structure_rows)} if hasattr(r, "structure_rows") else {}),
+                "identifiable": True})
     # the spec's per-candidate share of redraws in which it stayed significant (every candidate
     # drawn again: the first, and each significant one tried before the verdict)
     shares = {k: v for k, v in (redraws or {}).items() if v}

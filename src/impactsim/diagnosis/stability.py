@@ -170,7 +170,8 @@ def _redraw(name: str, fitted: CandidateResults, n_boot: int, progress: bool) ->
         return rank_candidates(fits.measured, fits.base, {name: f}, diagnose=fits.case.diagnose,
                                holdout=fits.hold, parameters={name: params[name]}, n_boot=n_boot,
                                sigma=fits.sigma, control=fits.control["features"] if fits.control else None,
-                               references={name: refs[name]} if name in refs else None).table.iloc[0]
+                               references={name: refs[name]} if name in refs else None,
+                               calibrate=fits.case.calibrate).table.iloc[0]
     try:
         return verdict_stability(name, params[name], predict, rank_one, fitted.features[name])
     finally:

@@ -5,7 +5,21 @@ units off afterwards is not a parameter value the calibration could find but str
 model lacks: a law of one of the key elements acting in that state that the model does not
 have. The report names them, with those key elements and what the calibration fitted for the
 state, so that a gap there is read as structure and not credited to a candidate as evidence
-of the base being right elsewhere."""
+of the base being right elsewhere.
+
+The ranking holds every candidate to that (`unexplained`): a (state, feature) that is structure
+on a calibrate bundle is credited to a candidate on the other bundles only if the candidate's
+fit, which saw the calibrate bundles, accounts for it there too: brings it within Z_STRUCTURE,
+or moves it at least half way towards the measurement without leaving it further off than it
+was (a fit of a few evaluations overshoots: the end-to-end test's torsion mode took two ringing
+rows from -20.9 to +6.5 and from -14.0 to +7.1 scatter units). An effect is one
+mechanism in every bundle of its rig: where it is the cause of such a row, it removes it where
+the calibration found it (the benchmark's anvil, sag and backlash truths did, |z| 8.0 -> 1.0,
+2.9 -> 0.3, 2.5 -> 0.3); a candidate that improves the row on the holdout but leaves it on the
+calibrate bundle is moving its parameters to absorb a law the base model does not have (the
+anvil's torsion mode on a no-effect case whose jaw contact follows another law: 3c hf_energy
+3.94 -> 3.93 on the calibrate bundle, its holdout credit from that row). A candidate that cannot
+act on the calibrate bundle's rig cannot explain what is structure there either."""
 
 from __future__ import annotations
 
@@ -13,6 +27,7 @@ from collections.abc import Mapping, Sequence
 from functools import lru_cache
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from ..config.schema import Cc2File, parse_doc
@@ -81,3 +96,38 @@ def structure_sentence(left: Sequence[Mapping]) -> str:
                                                                   for x in left) else "")
             + ", not a parameter value; a candidate that absorbs it is not shown to be the "
             "effect by that.")
+
+
+def flagged(table: pd.DataFrame, calibrate: Sequence[str]) -> dict[tuple[str, str], list[str]]:
+    """(state, feature) -> the calibrate bundles on which the localisation `table` has it more
+    than Z_STRUCTURE off: the structure the base calibration left."""
+    rows = table[table.bundle.isin(list(calibrate)) & (table.z.abs() > Z_STRUCTURE)]
+    out: dict[tuple[str, str], list[str]] = {}
+    for b, s, f in zip(rows.bundle, rows.state, rows.feature):
+        out.setdefault((str(s), str(f)), []).append(str(b))
+    return out
+
+
+def unexplained(before: pd.DataFrame, after: pd.DataFrame, calibrate: Sequence[str]
+                ) -> frozenset[tuple[str, str]]:
+    """The structure rows of `before` (the model every candidate is judged against) that a
+    candidate with the localisation table `after` leaves: on some calibrate bundle where
+    `before` has the row more than Z_STRUCTURE off, `after` does not account for it (`accounts`)."""
+    z0 = before.set_index(["bundle", "state", "feature"]).z
+    z1 = after.set_index(["bundle", "state", "feature"]).z
+    left = set()
+    for row, bundles in flagged(before, calibrate).items():
+        for b in bundles:
+            if not accounts(float(z0[(b, *row)]), float(z1.get((b, *row), np.nan))):
+                left.add(row)
+    return frozenset(left)
+
+
+def accounts(z_before: float, z_after: float) -> bool:
+    """A row z_before scatter units off is accounted for at z_after: within Z_STRUCTURE, or
+    moved at least half way towards the measurement (z = 0) and no further off than before."""
+    if not np.isfinite(z_after):
+        return False
+    if abs(z_after) <= Z_STRUCTURE:
+        return True
+    return z_before * (z_before - z_after) >= 0.5 * z_before**2 and abs(z_after) < abs(z_before)

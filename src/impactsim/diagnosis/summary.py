@@ -141,6 +141,9 @@ def _which_fitted(doc: Mapping[str, Any], ranking: list[Mapping[str, Any]]) -> s
                          f"{best['delta_chi2_signature']:.3g} of the gap; in 95 % of bootstrap resamples of "
                          f"the measured impacts at least {best['delta_chi2_lower']:.3g} (needed: "
                          f"{best['delta_chi2_threshold']:.3g}).</p>")
+        if best.get("structure_rows"):
+            parts.append("<p>Not credited on " + ", ".join(html.escape(x) for x in best["structure_rows"])
+                         + ": structure on the calibrate bundles that its fit leaves there.</p>")
         far = doc.get("how_far") or {}
         if far.get("effect") == v:
             moved = sorted((r for r in far["per_feature"] if r["set"] == "holdout"
@@ -176,6 +179,11 @@ def _which_fitted(doc: Mapping[str, Any], ranking: list[Mapping[str, Any]]) -> s
              f"Closest: <b>{html.escape(best['effect'])}</b> (gap {_gap(best['gap_holdout_before'])} → "
              f"{_gap(best['gap_holdout_after'])})"]
     reasons = why_not(best)
+    if best.get("structure_rows"):
+        reasons.append("it is not credited on " + ", ".join(html.escape(x) for x in best["structure_rows"])
+                       + ": structure on the calibrate bundles (more than 2 scatter units off after the "
+                       "base calibration) that its fit leaves there, so what it moves there elsewhere "
+                       "is the base model's missing law, not this effect")
     if not reasons and best.get("of"):
         reasons = [f"it passes the rule on its fit's own holdout prediction, but only in "
                    f"{best['significant_in']} of {best['of']} predictions drawn again (below)"]
