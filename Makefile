@@ -35,10 +35,12 @@ bench: fmus
 # the diagnosis benchmarks, every effect + control through the whole pipeline (hours): the
 # project's own cases (its base model's laws), then the foreign-base report set (other laws,
 # generator.STRUCTURES; seed 6000, kept apart from any tuning); each writes its confusion table
+# the own cases (set 1) and the foreign-base report set; the foreign tuning set is seed 6000
+# (benchmarks/README.md), never the one reported
 bench-diagnosis: fmus
 	$(BIN)/python benchmarks/bench_diagnosis.py
-	$(BIN)/python benchmarks/bench_diagnosis.py --structure foreign --seed 6000 \
-		--work results/bench_foreign6000 --out benchmarks/results/diagnosis_foreign6000.json
+	$(BIN)/python benchmarks/bench_diagnosis.py --structure foreign --seed 7000 \
+		--work results/bench_foreign7000 --out benchmarks/results/diagnosis_foreign7000.json
 
 # a bench-diagnosis work folder's cases again, each true effect pinned at its true parameters:
 # a search miss or the significance rule's power (WORK=results/bench_diagnosis TRUTHS=a,b;

@@ -11,6 +11,8 @@ benchmarks/results/diagnosis.json. Resumable: a case whose diagnosis.json exists
     .venv/bin/python benchmarks/bench_diagnosis.py --structure foreign --seed 6000 \
         --work results/bench_foreign6000 --out benchmarks/results/diagnosis_foreign6000.json
     .venv/bin/python benchmarks/bench_diagnosis.py --scheduler tcp://host:8786   # on a cluster
+    .venv/bin/python benchmarks/bench_diagnosis.py --reaction --truths none,hand_reaction \
+        --work results/bench_reaction --out benchmarks/results/diagnosis_reaction.json
 """
 
 from __future__ import annotations
@@ -53,6 +55,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--structure", choices=sorted(STRUCTURES), default="own",
                    help="the cases' truth besides the effect: own (the base model's laws) or foreign "
                         "(other laws, generator.STRUCTURES): structure the diagnosis was not built from")
+    p.add_argument("--reaction", action="store_true",
+                   help="every bundle of every case carries the reaction torque at the grip "
+                        "(reaction_torque_Nm): rigs with a reaction-torque sensor")
     p.add_argument("--work", type=Path, default=HERE.parent / "results" / "bench_diagnosis")
     p.add_argument("--out", type=Path, default=HERE / "results" / "diagnosis.json")
     p.add_argument("--scheduler", help="run the cases as tasks on this Dask cluster (local: a "
@@ -72,9 +77,9 @@ def main(argv: list[str] | None = None) -> int:
         p.error(wrong)
     for truth in truths:
         made_by = _made_by(a.work / "cases" / f"case_{truth}")
-        if made_by not in (None, (a.engine, a.structure)):
-            p.error(f"{a.work}: case_{truth} was made by engine and structure {made_by}, not "
-                    f"{(a.engine, a.structure)}; use another --work")
+        if made_by not in (None, (a.engine, a.structure, a.reaction)):
+            p.error(f"{a.work}: case_{truth} was made by engine, structure and reaction {made_by}, "
+                    f"not {(a.engine, a.structure, a.reaction)}; use another --work")
     if a.scheduler is None:  # one case after the other, each fitting on its own local cluster
         rows = [_case(a, truth, every, cands) for truth in truths]
     else:  # the cases are tasks on the cluster, and their candidate fits too (cluster.py)
@@ -85,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
               "duration_scale": a.duration_scale,
               "max_evaluations": a.max_evaluations, "calibrated_base": not a.no_calibrate,
               "jaw_scatter": a.jaw_scatter, "replicates": a.replicates, "rtol": a.rtol,
-              "engine": a.engine, "structure": a.structure, "cases": rows,
+              "engine": a.engine, "structure": a.structure, "reaction": a.reaction, "cases": rows,
               "confusion": {r["truth"]: r["verdict"] for r in rows},
               "correct": sum(r["correct"] for r in rows), "n": len(rows)}
     a.out.parent.mkdir(parents=True, exist_ok=True)
@@ -104,7 +109,8 @@ def _case(a: argparse.Namespace, truth: str, every: list[str], cands: list[str])
     if not (case / "case.yaml").exists():
         # the seed follows the truth, not its position, so a subset run makes the same cases
         generate_case(case, None if truth == "none" else truth, seed=a.seed + every.index(truth),
-                      duration_scale=a.duration_scale, engine=a.engine, structure=a.structure)
+                      duration_scale=a.duration_scale, engine=a.engine, structure=a.structure,
+                      reaction=a.reaction)
     t_gen = time.perf_counter() - t0
     timing = out / "bench_timing.json"
     if not (out / "diagnosis.json").exists():
@@ -141,13 +147,14 @@ def _case(a: argparse.Namespace, truth: str, every: list[str], cands: list[str])
     return row
 
 
-def _made_by(case: Path) -> tuple[str, str] | None:
-    """The engine and the structure that made an existing case (its answer's; "fmu" and "own"
-    before they were recorded), None if the case is not there yet."""
+def _made_by(case: Path) -> tuple[str, str, bool] | None:
+    """The engine, the structure and whether the bundles carry the reaction torque, of an
+    existing case (its answer's; "fmu", "own" and False before they were recorded), None if
+    the case is not there yet."""
     if not (case / "case.yaml").exists() or not answer_path(case).exists():
         return None
     answer = json.loads(answer_path(case).read_text())
-    return answer.get("engine", "fmu"), answer.get("structure", "own")
+    return answer.get("engine", "fmu"), answer.get("structure", "own"), bool(answer.get("reaction"))
 
 
 def add_run_options(p: argparse.ArgumentParser) -> None:

@@ -11,7 +11,13 @@ import pandas as pd
 from impactsim.diagnosis.base_calibration import BaseCalibrator
 from impactsim.diagnosis.generator import generate_case
 from impactsim.diagnosis.run import diagnose
-from impactsim.diagnosis.structure import Z_STRUCTURE, key_elements_by_state, structure_left
+from impactsim.diagnosis.structure import (
+    Z_STRUCTURE,
+    accounts,
+    key_elements_by_state,
+    structure_left,
+    unexplained,
+)
 
 STEPS = [{"step": "timing", "states": ["1", "5"], "fitted": ["motor.d_m"]},
          {"step": "contact", "states": ["3a", "3b", "3c"], "fitted": ["socket.k", "jaws.c"]}]
@@ -47,3 +53,24 @@ def test_a_foreign_base_s_structure_is_named_after_its_calibration(tmp_path: Pat
     left = d["baseline"]["calibration"]["structure"]
     assert left and all(x["bundle"] == "hb_medium" and abs(x["z"]) > Z_STRUCTURE for x in left)
     assert "structure the base model lacks" in o.html_path.read_text()
+
+
+def test_a_candidate_accounts_for_structure_where_it_was_found() -> None:
+    """Structure rows of the calibrate bundle (|z| > 2 after the calibration) a candidate's fit
+    leaves are not its to claim: within 2, or at least half way to the measurement and no
+    further off (a coarse fit overshoots), it accounts for them; a row it moves elsewhere
+    only, or not at all, or that it has no value for, it leaves."""
+    assert accounts(3.9, 1.2) and accounts(-20.9, 6.5) and accounts(-14.0, 7.1) and accounts(2.5, -1.9)
+    assert not accounts(3.94, 3.93) and not accounts(-2.93, -2.06) and not accounts(3.0, -3.1)
+    assert not accounts(4.0, float("nan"))
+    rows = [("hb_medium", "3c", "hf_energy"), ("hb_medium", "4", "undershoot"),
+            ("hb_slow", "4", "undershoot"), ("hb_medium", "3c", "rise_time")]
+    before = pd.DataFrame([(*r, z) for r, z in zip(rows, (3.9, -2.5, 6.0, 1.9))],
+                          columns=["bundle", "state", "feature", "z"])
+    after = pd.DataFrame([(*r, z) for r, z in zip(rows, (3.8, -0.4, 6.0, 5.0))],
+                         columns=["bundle", "state", "feature", "z"])
+    # hb_slow is no calibrate bundle; the rise time was no structure, however far it moves
+    assert unexplained(before, after, ["hb_medium"]) == {("3c", "hf_energy")}
+    assert unexplained(before, after.iloc[1:], ["hb_medium"]) == {("3c", "hf_energy")}
+    assert unexplained(before, before, ["hb_medium"]) == {("3c", "hf_energy"), ("4", "undershoot")}
+    assert unexplained(before, after, []) == frozenset()

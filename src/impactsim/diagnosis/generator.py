@@ -197,7 +197,7 @@ def generate_case(out: Path, effect: str | None, *, parameters: Mapping[str, flo
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     answer = {"case": out.name, "effect": effect or "none", "structure": structure,
-              "parameters": params, "seed": seed,
+              "reaction": reaction, "parameters": params, "seed": seed,
               "scatter": SCATTER, "noise": NOISE, "duration_scale": duration_scale,
               "engine": engine if simulator is None else type(simulator).__name__,
               "scatter_phases": {n: dict(r.fixed) for n, r in runs.items()}, "n_impacts": counts}

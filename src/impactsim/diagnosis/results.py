@@ -16,7 +16,7 @@ from ..config.presets import rig_joints
 from ..measurement.case import Case
 from ..measurement.peaks import PeaksBundle
 from . import figures, report
-from .effects import CONTROL, EFFECTS, SIGNATURE_ROWS, SIGNATURES, signature_mask
+from .effects import CONTROL, EFFECTS, SIGNATURE_ROWS, SIGNATURES, rows_mask, signature_mask
 from .features import DESCRIPTIONS, Features
 from .how_far import how_far
 from .localisation import heatmap
@@ -205,7 +205,10 @@ def _ranking_parts(out_dir: Path, doc: Mapping, ranking: pd.DataFrame, loc: pd.D
                          _per_feature_html(out_dir, loc, cand_tables[best], best, case)))
     if cand_tables:
         # every candidate's rows, so a reader (or a re-ranking) sees what each one changed
-        long = pd.concat([t.assign(candidate=n, credited=signature_mask(t, n) if n in SIGNATURE_ROWS
+        left = {r.effect: frozenset(tuple(x.split("/", 1)) for x in r.structure_rows)
+                for r in ranking.itertuples() if isinstance(getattr(r, "structure_rows", None), list)}
+        long = pd.concat([t.assign(candidate=n, credited=signature_mask(t, n)
+                                   & ~rows_mask(t, left.get(n, frozenset())) if n in SIGNATURE_ROWS
                                    else False) for n, t in {"base": loc, **cand_tables}.items()],
                          ignore_index=True)
         write_text(out_dir / "candidates.csv", long.to_csv(index=False))

@@ -64,7 +64,7 @@ def structure_left(loc: pd.DataFrame, calibrated_on: Sequence[str],
     state (`steps`: base.per_state)."""
     if loc is None or not len(loc) or not calibrated_on:
         return []
-    rows = loc[loc.bundle.isin(list(calibrated_on)) & (loc.z.abs() > Z_STRUCTURE)]
+    rows = _beyond(loc, calibrated_on)
     out = []
     for r in rows.reindex(rows.z.abs().sort_values(ascending=False).index).itertuples():
         state = str(r.state)
@@ -101,7 +101,7 @@ def structure_sentence(left: Sequence[Mapping]) -> str:
 def flagged(table: pd.DataFrame, calibrate: Sequence[str]) -> dict[tuple[str, str], list[str]]:
     """(state, feature) -> the calibrate bundles on which the localisation `table` has it more
     than Z_STRUCTURE off: the structure the base calibration left."""
-    rows = table[table.bundle.isin(list(calibrate)) & (table.z.abs() > Z_STRUCTURE)]
+    rows = _beyond(table, calibrate)
     out: dict[tuple[str, str], list[str]] = {}
     for b, s, f in zip(rows.bundle, rows.state, rows.feature):
         out.setdefault((str(s), str(f)), []).append(str(b))
@@ -131,3 +131,8 @@ def accounts(z_before: float, z_after: float) -> bool:
     if abs(z_after) <= Z_STRUCTURE:
         return True
     return z_before * (z_before - z_after) >= 0.5 * z_before**2 and abs(z_after) < abs(z_before)
+
+
+def _beyond(table: pd.DataFrame, calibrate: Sequence[str]) -> pd.DataFrame:
+    """The rows of the calibrate bundles more than Z_STRUCTURE scatter units off."""
+    return table[table.bundle.isin(list(calibrate)) & (table.z.abs() > Z_STRUCTURE)]
