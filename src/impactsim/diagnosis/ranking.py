@@ -236,10 +236,9 @@ def _margin(measured: Mapping[str, Features], t_best: pd.DataFrame, t_other: pd.
             alpha: float) -> float:
     """Lower `alpha` quantile of chi²(other) - chi²(best) over the holdout `rows` (those credited
     to either: the union of both signatures), paired bootstrap; no rows: all. Both are judged on
-    the same rows: comparing each one's own
-    credited delta chi² let a Stribeck fit to friction-rising-with-preload data tie with the
-    truth by improving the one row the two signatures share, while it did nothing on the
-    truth's other rows."""
+    the same rows: comparing each one's own credited delta chi² let a Stribeck fit to
+    friction-rising-with-preload data tie with the truth by improving the one row the two
+    signatures share, while it did nothing on the truth's other rows."""
     def on(t: pd.DataFrame) -> pd.DataFrame:
         return t[rows_mask(t, rows)] if rows else t
 
@@ -251,7 +250,8 @@ RULE = ("credited delta chi² = chi²_before - chi²_after over the holdout rows
         "physics is expected to show (its signature features, listed with the ranking; z in standard "
         "errors, sigma from the base simulation), without the rows that stay more than 2 scatter units "
         "off on the calibrate bundles after the base calibration (structure the base model lacks) "
-        "unless the candidate's fit brings them within 2 there too (structure_rows), bootstrap over "
+        "unless the candidate's fit accounts for them there too: within 2, or at least half way "
+        "towards the measurement and no further off (structure_rows), bootstrap over "
         "the measured impacts only (impact cycles of every holdout bundle resampled with replacement, "
         "simulations fixed): a candidate is "
         "significant if the {alpha:.0%} quantile of its credited delta chi² is at least "

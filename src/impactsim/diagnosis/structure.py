@@ -14,7 +14,7 @@ or moves it at least half way towards the measurement without leaving it further
 was (a fit of a few evaluations overshoots: the end-to-end test's torsion mode took two ringing
 rows from -20.9 to +6.5 and from -14.0 to +7.1 scatter units). An effect is one
 mechanism in every bundle of its rig: where it is the cause of such a row, it removes it where
-the calibration found it (the benchmark's anvil, sag and backlash truths did, |z| 8.0 -> 1.0,
+the calibration found it (the foreign tuning set's anvil, sag and backlash truths did, |z| 8.0 -> 1.0,
 2.9 -> 0.3, 2.5 -> 0.3); a candidate that improves the row on the holdout but leaves it on the
 calibrate bundle is moving its parameters to absorb a law the base model does not have (the
 anvil's torsion mode on a no-effect case whose jaw contact follows another law: 3c hf_energy
