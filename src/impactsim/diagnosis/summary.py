@@ -86,6 +86,13 @@ def why_not(r: Mapping[str, Any]) -> list[str]:
     return [words[part] for part in failed_parts(r)]
 
 
+def _structure_rows(r: Mapping[str, Any]) -> str:
+    """The rows a candidate is not credited on (ranking: structure_rows), and why, in words."""
+    return ("on " + ", ".join(html.escape(x) for x in r["structure_rows"])
+            + ": structure on the calibrate bundles (more than 2 scatter units off after the base "
+            "calibration) that its fit leaves there")
+
+
 def _params(p: Mapping[str, float | None]) -> str:
     return ", ".join(f"{k} = {v:.4g}" for k, v in p.items() if v is not None) or "no parameters"
 
@@ -142,8 +149,7 @@ def _which_fitted(doc: Mapping[str, Any], ranking: list[Mapping[str, Any]]) -> s
                          f"the measured impacts at least {best['delta_chi2_lower']:.3g} (needed: "
                          f"{best['delta_chi2_threshold']:.3g}).</p>")
         if best.get("structure_rows"):
-            parts.append("<p>Not credited on " + ", ".join(html.escape(x) for x in best["structure_rows"])
-                         + ": structure on the calibrate bundles that its fit leaves there.</p>")
+            parts.append(f"<p>Not credited {_structure_rows(best)}.</p>")
         far = doc.get("how_far") or {}
         if far.get("effect") == v:
             moved = sorted((r for r in far["per_feature"] if r["set"] == "holdout"
@@ -180,10 +186,8 @@ def _which_fitted(doc: Mapping[str, Any], ranking: list[Mapping[str, Any]]) -> s
              f"{_gap(best['gap_holdout_after'])})"]
     reasons = why_not(best)
     if best.get("structure_rows"):
-        reasons.append("it is not credited on " + ", ".join(html.escape(x) for x in best["structure_rows"])
-                       + ": structure on the calibrate bundles (more than 2 scatter units off after the "
-                       "base calibration) that its fit leaves there, so what it moves there elsewhere "
-                       "is the base model's missing law, not this effect")
+        reasons.append(f"it is not credited {_structure_rows(best)}, so what it moves there "
+                       "elsewhere is the base model's missing law, not this effect")
     if not reasons and best.get("of"):
         reasons = [f"it passes the rule on its fit's own holdout prediction, but only in "
                    f"{best['significant_in']} of {best['of']} predictions drawn again (below)"]
