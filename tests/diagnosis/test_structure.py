@@ -16,6 +16,7 @@ from impactsim.diagnosis.structure import (
     accounts,
     key_elements_by_state,
     structure_left,
+    structure_sentence,
     unexplained,
 )
 
@@ -39,6 +40,22 @@ def test_only_calibrate_bundle_features_beyond_the_bound_are_left_largest_first(
     assert "WSP hammer jaws - anvil jaws" in left[0]["key_elements"]
     assert not any("thread" in k for k in left[0]["key_elements"])
     assert "WSP thread" in key_elements_by_state("bolted")["3c"]
+
+
+def test_a_whole_run_row_is_named_by_what_it_shows() -> None:
+    """A row of the whole run says what the base lacks there: the re-impacts are made in the
+    recoil, re-acceleration and partial impact, whose key elements it names; the peaks'
+    scatter is read against a base simulated without per-passage scatter."""
+    loc = pd.DataFrame([("hb_medium", "cycle", "weak_per_cycle", 5.3),
+                        ("hb_medium", "cycle", "peak_cv", 3.8)],
+                       columns=["bundle", "state", "feature", "z"])
+    left = structure_left(loc, ["hb_medium"], STEPS, {"hb_medium": "bar"})
+    weak, cv = left
+    recoil = set(key_elements_by_state("bar")["4"]) | set(key_elements_by_state("bar")["3b"])
+    assert weak["key_elements"] and set(weak["key_elements"]) >= recoil
+    assert cv["key_elements"] == [] and "without per-passage scatter" in cv["reading"]
+    words = structure_sentence(left)
+    assert "partial re-impacts after the recoil" in words and "passage to the next" in words
 
 
 def test_a_foreign_base_s_structure_is_named_after_its_calibration(tmp_path: Path) -> None:

@@ -37,6 +37,19 @@ from ..paths import CONFIGS
 Z_STRUCTURE = 2.0  # the calibrate bundle's features must come within this many scatter units
 # feature rows that describe the whole run rather than one state
 RUN_STATES = ("cycle", "run")
+# what such a row shows, so that the report can name what the base lacks there: the states whose
+# key elements produce it, and in words
+RUN_FEATURES: dict[str, tuple[tuple[str, ...], str]] = {
+    "peak_cv": ((), "the peaks' scatter from one passage to the next (the base model is "
+                    "simulated without per-passage scatter, so its own is that of its impact "
+                    "dynamics alone; `--jaw-scatter` adds the jaw contact's)"),
+    "weak_per_cycle": (("4", "5", "3b"), "the partial re-impacts after the recoil"),
+    "impact_interval": (("1", "2", "5", "6a", "6b"), "the cycle's timing"),
+    "peak_trend": ((), "a drift of the peaks over the run (the motor and battery act in every "
+                       "state)"),
+    "interval_trend": ((), "a drift of the impact interval over the run (the motor and battery "
+                           "act in every state)"),
+}
 
 
 @lru_cache(maxsize=8)
@@ -72,9 +85,10 @@ def structure_left(loc: pd.DataFrame, calibrated_on: Sequence[str],
         fitted = sorted({p for s in steps for p in s.get("fitted", [])
                          if whole_run or state in s.get("states", [])})
         elements = key_elements_by_state(joints.get(r.bundle))
+        states, reading = RUN_FEATURES.get(str(r.feature), ((), "")) if whole_run else ((state,), "")
         out.append({"bundle": r.bundle, "state": state, "feature": r.feature, "z": float(r.z),
-                    "key_elements": [] if whole_run else list(elements.get(state, ())),
-                    "calibrated": fitted})
+                    "key_elements": list(dict.fromkeys(k for st in states for k in elements.get(st, ()))),
+                    "calibrated": fitted, **({"reading": reading} if reading else {})})
     return out
 
 
@@ -92,10 +106,21 @@ def structure_sentence(left: Sequence[Mapping]) -> str:
             f"{', '.join(sorted({p for x in left for p in x['calibrated']})) or 'nothing'} for "
             f"these states and could not bring them in: this is structure the base model lacks"
             + (f" at the key elements of those states ({where})" if where else "")
-            + (" and in how the impacts vary over the run" if any(x["state"] in RUN_STATES
-                                                                  for x in left) else "")
+            + _run_words(left)
             + ", not a parameter value; a candidate that absorbs it is not shown to be the "
             "effect by that.")
+
+
+def _run_words(left: Sequence[Mapping]) -> str:
+    """The whole-run rows in words: what each shows, or that the impacts vary over the run
+    otherwise."""
+    run = [x for x in left if x["state"] in RUN_STATES]
+    if not run:
+        return ""
+    said = dict.fromkeys(x.get("reading") or f"how {x['feature']} varies over the run" for x in run)
+    ke = dict.fromkeys(k for x in run for k in x["key_elements"])
+    return (" and in " + "; ".join(said)
+            + (f" (key elements {', '.join(ke)})" if ke else ""))
 
 
 def flagged(table: pd.DataFrame, calibrate: Sequence[str]) -> dict[tuple[str, str], list[str]]:
