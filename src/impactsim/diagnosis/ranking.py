@@ -137,8 +137,8 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
         left[name] = unexplained(t0, t1, calibrate) & SIGNATURE_ROWS.get(name, frozenset())
         gh1, gd1 = gap(t1, holdout), gap(t1, diagnose)
         total = delta_chi2(measured, t0, t1, reps, holdout)
-        dc = delta_chi2(measured, t0[_credited(t0, name, left[name])], t1[_credited(t1, name, left[name])],
-                        reps, holdout)
+        dc = delta_chi2(measured, t0[credited_rows(t0, name, left[name])],
+                        t1[credited_rows(t1, name, left[name])], reps, holdout)
         boots[name] = dc["boot"]
         lower = float(np.quantile(dc["boot"], alpha)) if n_boot and dc["n_rows"] else np.nan
         crit = float(stats.chi2.ppf(1 - alpha, dc["n_rows"])) if dc["n_rows"] else np.inf
@@ -146,8 +146,8 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
         vs_ref = {}
         if references and name in references:
             tr = localise(measured, references[name], sig)
-            dr = delta_chi2(measured, tr[_credited(tr, name, left[name])],
-                            t1[_credited(t1, name, left[name])], reps, holdout)
+            dr = delta_chi2(measured, tr[credited_rows(tr, name, left[name])],
+                            t1[credited_rows(t1, name, left[name])], reps, holdout)
             lower_r = float(np.quantile(dr["boot"], alpha)) if n_boot and dr["n_rows"] else np.nan
             vs_ref = {"delta_chi2_signature_vs_recalibrated": dr["delta_chi2"],
                       "delta_chi2_lower_vs_recalibrated": lower_r}
@@ -161,7 +161,7 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
                      "n_rows_signature": dc["n_rows"], "chi2_signature_before": dc["chi2_before"],
                      "chi2_critical": crit, "delta_chi2_signature": dc["delta_chi2"],
                      "delta_chi2_lower": lower, "delta_chi2_threshold": threshold,
-                     "structure_rows": [f"{st}/{f}" for st, f in sorted(left[name])], **vs_ref})
+                     "structure_rows": row_names(left[name]), **vs_ref})
         rows[-1]["significant"] = not failed_parts(rows[-1], min_delta_chi2)
     table = pd.DataFrame(rows)
     boot = pd.DataFrame(boots)
@@ -204,10 +204,20 @@ def rank_candidates(measured: Mapping[str, Features], base: Mapping[str, Feature
     return Ranking(table, verdict, rule, boot)
 
 
-def _credited(table: pd.DataFrame, name: str, structure: frozenset[tuple[str, str]]) -> np.ndarray:
+def credited_rows(table: pd.DataFrame, name: str, structure: frozenset[tuple[str, str]]) -> np.ndarray:
     """The rows of a localisation table a candidate is credited on: its signature without the
     structure rows it leaves on the calibrate bundles."""
     return signature_mask(table, name) & ~rows_mask(table, structure)
+
+
+def row_names(rows: frozenset[tuple[str, str]]) -> list[str]:
+    """(state, feature) rows as the "state/feature" names of the column structure_rows."""
+    return [f"{st}/{f}" for st, f in sorted(rows)]
+
+
+def row_pairs(names: Sequence[str]) -> frozenset[tuple[str, str]]:
+    """The (state, feature) rows of structure_rows names (row_names' inverse)."""
+    return frozenset(tuple(x.split("/", 1)) for x in names)
 
 
 def _evidence(tables: Mapping[str, pd.DataFrame], tied: Sequence[str],

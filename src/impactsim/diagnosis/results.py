@@ -16,11 +16,11 @@ from ..config.presets import rig_joints
 from ..measurement.case import Case
 from ..measurement.peaks import PeaksBundle
 from . import figures, report
-from .effects import CONTROL, EFFECTS, SIGNATURE_ROWS, SIGNATURES, rows_mask, signature_mask
+from .effects import CONTROL, EFFECTS, SIGNATURE_ROWS, SIGNATURES
 from .features import DESCRIPTIONS, Features
 from .how_far import how_far
 from .localisation import heatmap
-from .ranking import ALPHA, MIN_DELTA_CHI2, MIN_FRACTION, RULE
+from .ranking import ALPHA, MIN_DELTA_CHI2, MIN_FRACTION, RULE, credited_rows, row_pairs
 from .segmentation import STATES, Segmentation
 from .stability import stability_sentence
 from .structure import structure_left, structure_sentence
@@ -205,11 +205,11 @@ def _ranking_parts(out_dir: Path, doc: Mapping, ranking: pd.DataFrame, loc: pd.D
                          _per_feature_html(out_dir, loc, cand_tables[best], best, case)))
     if cand_tables:
         # every candidate's rows, so a reader (or a re-ranking) sees what each one changed
-        left = {r.effect: frozenset(tuple(x.split("/", 1)) for x in r.structure_rows)
+        left = {r.effect: row_pairs(r.structure_rows)
                 for r in ranking.itertuples() if isinstance(getattr(r, "structure_rows", None), list)}
-        long = pd.concat([t.assign(candidate=n, credited=signature_mask(t, n)
-                                   & ~rows_mask(t, left.get(n, frozenset())) if n in SIGNATURE_ROWS
-                                   else False) for n, t in {"base": loc, **cand_tables}.items()],
+        long = pd.concat([t.assign(candidate=n, credited=credited_rows(t, n, left.get(n, frozenset()))
+                                   if n in SIGNATURE_ROWS else False)
+                          for n, t in {"base": loc, **cand_tables}.items()],
                          ignore_index=True)
         write_text(out_dir / "candidates.csv", long.to_csv(index=False))
     tabs = {"base": loc, **({f"base + {verdict}": cand_tables[verdict]} if verdict in cand_tables else {})}

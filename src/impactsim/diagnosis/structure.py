@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..calibration.features import FEATURE_STATES
 from ..config.schema import Cc2File, parse_doc
 from ..config.yamlio import read_yaml
 from ..paths import CONFIGS
@@ -44,7 +45,7 @@ RUN_FEATURES: dict[str, tuple[tuple[str, ...], str]] = {
                     "simulated without per-passage scatter, so its own is that of its impact "
                     "dynamics alone; `--jaw-scatter` adds the jaw contact's)"),
     "weak_per_cycle": (("4", "5", "3b"), "the partial re-impacts after the recoil"),
-    "impact_interval": (("1", "2", "5", "6a", "6b"), "the cycle's timing"),
+    "impact_interval": (FEATURE_STATES["interval_mean"], "the cycle's timing"),
     "peak_trend": ((), "a drift of the peaks over the run (the motor and battery act in every "
                        "state)"),
     "interval_trend": ((), "a drift of the impact interval over the run (the motor and battery "
