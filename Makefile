@@ -33,10 +33,9 @@ bench: fmus
 	$(BIN)/python benchmarks/run.py
 
 # the diagnosis benchmarks, every effect + control through the whole pipeline (hours): the
-# project's own cases (its base model's laws), then the foreign-base report set (other laws,
-# generator.STRUCTURES; seed 6000, kept apart from any tuning); each writes its confusion table
-# the own cases (set 1) and the foreign-base report set; the foreign tuning set is seed 6000
-# (benchmarks/README.md), never the one reported
+# project's own cases (set 1, its base model's laws), then the foreign-base report set (other
+# laws, generator.STRUCTURES; seed 7000); each writes its confusion table. The foreign tuning
+# set is seed 6000 (benchmarks/README.md), never the one reported
 bench-diagnosis: fmus
 	$(BIN)/python benchmarks/bench_diagnosis.py
 	$(BIN)/python benchmarks/bench_diagnosis.py --structure foreign --seed 7000 \

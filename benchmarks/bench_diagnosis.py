@@ -9,7 +9,7 @@ benchmarks/results/diagnosis.json. Resumable: a case whose diagnosis.json exists
     .venv/bin/python benchmarks/bench_diagnosis.py --seed 2000 --work results/bench_seed2000 \
         --out benchmarks/results/diagnosis_seed2000.json           # a second set of cases
     .venv/bin/python benchmarks/bench_diagnosis.py --structure foreign --seed 6000 \
-        --work results/bench_foreign6000 --out benchmarks/results/diagnosis_foreign6000.json
+        --work results/bench_foreign6000 --out benchmarks/results/diagnosis_foreign6000.json  # tuning set
     .venv/bin/python benchmarks/bench_diagnosis.py --scheduler tcp://host:8786   # on a cluster
     .venv/bin/python benchmarks/bench_diagnosis.py --reaction --truths none,hand_reaction \
         --work results/bench_reaction --out benchmarks/results/diagnosis_reaction.json
