@@ -1,16 +1,19 @@
 """Calibration on measurement bundles with a small budget (the diagnosis' base calibration): the
-reduced configuration and the choice of bundle, without simulating (the FMU run is covered by
-tests/diagnosis/test_base_calibration.py)."""
+reduced configuration, the choice of bundle and what the engine's recording does to the pulses
+it measures (the calibration's run is covered by tests/diagnosis/test_base_calibration.py)."""
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from impactsim.calibration.bundles import (
     DEFAULT_PARAMETERS,
+    bundle_engine,
     calibrate_bundles,
     choose_bundle,
     diagnosis_config,
@@ -59,3 +62,24 @@ def test_targets_of_the_example_bundle_match_its_documented_facts(examples: Path
     t = {x.name: x for x in targets}
     assert speed == "medium" and t["peak_mean"].value == pytest.approx(183.03, abs=0.05)
     assert t["peak_std"].value == pytest.approx(18.18, abs=0.05)
+
+
+def test_the_engine_records_finely_enough_for_the_bundle_chain(examples: Path) -> None:
+    """The chain interpolates linearly between the recorded points, so what it measures must not
+    depend on the recording: the pulses of the calibration's engine (one run, through the bar
+    bundle's chain) are those of the same run recorded every 1 us, to a fraction of a standard
+    error of the mean; recorded at the DAQ's 20 us, as before, the rise is several off."""
+    eng = bundle_engine(diagnosis_config(), examples / "ex_none" / "hb_medium")
+
+    def pulses(output_interval: float) -> dict[str, np.ndarray]:
+        e = dataclasses.replace(eng, output_interval=output_interval)
+        p, _ = e.evaluate({}, "medium", 0.3, None)
+        p = p[p["main"]]
+        return {c: p[c].to_numpy() for c in ("peak", "width", "rise_time", "impulse")}
+
+    fine, used, daq = pulses(1e-6), pulses(eng.output_interval), pulses(2e-5)
+    assert len(fine["peak"]) >= 5 and all(len(used[c]) == len(fine[c]) for c in fine)
+    se = {c: fine[c].std(ddof=1) / np.sqrt(len(fine[c])) for c in fine}
+    off = {c: abs(used[c].mean() - fine[c].mean()) / se[c] for c in fine}
+    assert max(off.values()) < 0.3, off
+    assert abs(daq["rise_time"].mean() - fine["rise_time"].mean()) / se["rise_time"] > 1.5

@@ -24,8 +24,10 @@ from pathlib import Path
 from typing import Any
 
 from ..config.presets import DEFAULT_SYSTEM, rig_joints
+from ..measurement.chain import SIMULATED_OUTPUT_INTERVAL
 from ..measurement.peaks import is_peaks_bundle, read_peaks
 from .config import CalibrationConfig, load_config
+from .engine import FmuEngine, MasterEngine
 from .execution import Runner
 from .problem import ParamSpec
 from .reference import ReferenceError, bundle_chain, bundle_targets, read_signals
@@ -75,7 +77,7 @@ class BundleCalibration:
 
 def diagnosis_config(parameters: Sequence[str] = DEFAULT_PARAMETERS, *, base: CalibrationConfig | None = None,
                      max_nfev: int = 3, duration: float = 0.45, refine: bool = False,
-                     engine: str = "fmu", system: Path | None = None) -> CalibrationConfig:
+                     engine: str = "master", system: Path | None = None) -> CalibrationConfig:
     """The package's calibration configuration reduced to a small, deterministic budget: the
     chosen parameters, no Monte-Carlo step (the diagnosis' base model runs without per-passage
     scatter, so peak_std is not a target it can meet), `max_nfev` least-squares evaluations."""
@@ -134,10 +136,21 @@ def choose_bundle(bundles: Mapping[str, Path]) -> tuple[str | None, list[str]]:
     return pick, notes
 
 
+def bundle_engine(cfg: CalibrationConfig, bundle: Path, fmu: Path | None = None
+                  ) -> FmuEngine | MasterEngine:
+    """The engine of `cfg` as it simulates a calibration on `bundle`: its torque recorded every
+    SIMULATED_OUTPUT_INTERVAL (fine enough for the chain, as the diagnosis' own runs are) and
+    passed through the bundle's measurement chain (rate, filter, noise floor); `fmu`: the
+    combined FMU an `fmu` engine runs instead of its configured one."""
+    return dataclasses.replace(cfg.make_engine(), measurement=bundle_chain(bundle),
+                               output_interval=SIMULATED_OUTPUT_INTERVAL,
+                               **({"fmu": fmu} if fmu else {}))
+
+
 def calibrate_bundles(bundles: Mapping[str, Path], *, parameters: Sequence[str] = DEFAULT_PARAMETERS,
                       config: CalibrationConfig | None = None, max_nfev: int = 3, duration: float = 0.45,
                       scheduler: str = "threads", workers: int = 2, progress: bool = False,
-                      fmu: Path | None = None, engine: str = "fmu", system: Path | None = None
+                      fmu: Path | None = None, engine: str = "master", system: Path | None = None
                       ) -> BundleCalibration:
     """Calibrate the base model on `bundles` (name -> bundle folder); nothing else is read."""
     name, notes = choose_bundle(bundles)
@@ -146,9 +159,7 @@ def calibrate_bundles(bundles: Mapping[str, Path], *, parameters: Sequence[str] 
     cfg = diagnosis_config(parameters, base=config, max_nfev=max_nfev, duration=duration,
                            engine=engine, system=system)
     speed, targets = bundle_targets(bundles[name], t_min=cfg.engine.t_settle)
-    chain = bundle_chain(bundles[name])
-    eng = cfg.make_engine()
-    eng = dataclasses.replace(eng, measurement=chain, **({"fmu": fmu} if fmu else {}))
+    eng = bundle_engine(cfg, bundles[name], fmu)
     with Runner(eng, scheduler=scheduler, workers=workers, progress=progress) as runner:
         res = calibrate(cfg, targets, speed, runner)
         before = _features(cfg, targets, speed, runner, {n: cfg.parameters[n].start for n in parameters})

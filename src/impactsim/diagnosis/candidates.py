@@ -233,13 +233,16 @@ class CandidateFits:
 
         running = as_completed([submit() for _ in range(min(n_workers, len(queued)))])
         for fut in running:
+            name = futures[fut]
+            # the result is fetched before its worker is given the next fit: a worker that a
+            # later fit crashes then cannot take a finished fit down with it
+            try:
+                done = (*fut.result(), True)
+            except Exception as e:  # noqa: BLE001 - the worker died (a crashing FMU) twice
+                done = name, f"{name}: fit failed: its worker died ({type(e).__name__}: {e})", False
             if queued:
                 running.add(submit())
-            name = futures[fut]
-            try:
-                yield (*fut.result(), True)
-            except Exception as e:  # noqa: BLE001 - the worker died (a crashing FMU) twice
-                yield name, f"{name}: fit failed: its worker died ({type(e).__name__}: {e})", False
+            yield done
 
     def fit_one(self, name: str) -> tuple[str, Fitted | str]:
         eff = EFFECTS[name]

@@ -19,6 +19,7 @@ import numpy as np
 from ..config.presets import DEFAULT_SYSTEM, rig_joints, speed_levels
 from ..cs_recording import StopAt, extracted, record_cs
 from ..measurement import Bundle
+from ..measurement.chain import SIMULATED_OUTPUT_INTERVAL
 from ..measurement.peaks import PeaksBundle
 from ..paths import FMUS
 
@@ -29,7 +30,7 @@ RTOL = 1e-8
 # what simulates a bundle: "master", the configured system through the co-simulation master
 # (as `impactsim simulate`), or "fmu", the rig's combined FMU (the strong-coupling reference)
 ENGINES = ("master", "fmu")
-DEFAULT_ENGINE = "fmu"
+DEFAULT_ENGINE = "master"
 RIG_FMU = {"hopkinson_bar": "HammerOnBar.fmu", "bolted_joint": "HammerOnBoltedJoint.fmu"}
 # the simulated record of a peak-statistics bundle, which has no record of its own: about 30-40
 # main impacts at every power level after the run-up
@@ -138,7 +139,7 @@ def _stop(run: BundleRun) -> StopAt | None:
 class FmuSimulator:
     runs: dict[str, BundleRun]
     fmu_dir: Path = FMUS
-    output_interval: float = 4e-6
+    output_interval: float = SIMULATED_OUTPUT_INTERVAL
     rtol: float = RTOL
     workers: int = 2
     engine: str = DEFAULT_ENGINE  # ENGINES

@@ -25,6 +25,13 @@ import numpy as np
 from scipy import signal as sps
 
 DEFAULT_FILTER = {"kind": "bessel", "order": 5, "cutoff_hz": 20000.0}
+# the interval every simulated signal is recorded at before it goes through a chain: the chain
+# interpolates linearly between the recorded points, so the recording must resolve the pulse,
+# not the DAQ's rate. Recorded at the bar DAQ's 20 us, a main pulse (rise about 45 us, width
+# 280 us) came out of the chain 5.1 standard errors wider, 7.8 slower to rise and 3.2 off in
+# impulse against the same model's pulse recorded at 4 us (the first benchmark set's no-effect
+# case at its truth); at 4 us the difference to 1 us is below the feature resolution
+SIMULATED_OUTPUT_INTERVAL = 4e-6
 MIN_INTERNAL_RATE_HZ = 1.0e6
 # a rig's sensor noise [signal unit] from the record itself: 1.4826 MAD of the first differences
 # over sqrt 2, robust to the pulses (a few percent of the samples); exact for white noise
