@@ -92,12 +92,17 @@ def main(argv: list[str] | None = None) -> int:
               "jaw_scatter": a.jaw_scatter, "replicates": a.replicates, "rtol": a.rtol,
               "engine": a.engine, "structure": a.structure, "reaction": a.reaction, "cases": rows,
               "confusion": {r["truth"]: r["verdict"] for r in rows},
-              "correct": sum(r["correct"] for r in rows), "n": len(rows)}
+              "correct": sum(r["correct"] for r in rows),
+              "stated_not_identifiable": [r["truth"] for r in rows if r["stated_not_identifiable"]],
+              "n": len(rows)}
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_name(a.out.name + ".tmp")
     tmp.write_text(json.dumps(result, indent=2))
     os.replace(tmp, a.out)
-    print(f"{result['correct']}/{result['n']} correct; wrote {a.out}")
+    unseen = result["stated_not_identifiable"]
+    print(f"{result['correct']}/{result['n']} correct"
+          + (f"; stated not identifiable from these signals: {', '.join(unseen)}" if unseen else "")
+          + f"; wrote {a.out}")
     return 0
 
 
@@ -127,6 +132,9 @@ def _case(a: argparse.Namespace, truth: str, every: list[str], cands: list[str])
     # the drawn magnitudes beside the fit, so a set's JSON shows a search miss on its own
     answer = json.loads(answer_path(case).read_text())
     row = {"truth": truth, "verdict": d["verdict"], "correct": d["verdict"] == truth,
+           # no verdict, and the report says these signals cannot show the truth (identifiability
+           # first): not found, but not a guess either
+           "stated_not_identifiable": d["verdict"] == "none" and right.get("identifiable") is False,
            "truth_reduction": right.get("reduction"),
            "truth_delta_chi2": right.get("delta_chi2"),
            "truth_delta_chi2_signature": right.get("delta_chi2_signature"),
