@@ -1,9 +1,10 @@
 """Diagnosis benchmark: cases from the project's own models with a withheld effect (all eight and
 the control by default), each diagnosed blind; writes the confusion table, the holdout reduction
-of the true effect, ambiguity (runner-up within the significance margin) and run times to
+of the true effect, ambiguity (runner-up within the significance margin), the truths the report
+states not identifiable from the case's signals, and run times to
 benchmarks/results/diagnosis.json. Resumable: a case whose diagnosis.json exists is not redone.
 
-    .venv/bin/python benchmarks/bench_diagnosis.py                       # full (hours on 2 cores)
+    .venv/bin/python benchmarks/bench_diagnosis.py                       # full (25-45 min on 2 cores)
     .venv/bin/python benchmarks/bench_diagnosis.py --truths none,anvil_torsion_mode \
         --candidates anvil_torsion_mode,battery_sag --duration-scale 0.5 --max-evaluations 4
     .venv/bin/python benchmarks/bench_diagnosis.py --seed 2000 --work results/bench_seed2000 \
