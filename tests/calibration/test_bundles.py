@@ -68,7 +68,7 @@ def test_the_engine_records_finely_enough_for_the_bundle_chain(examples: Path) -
     """The chain interpolates linearly between the recorded points, so what it measures must not
     depend on the recording: the pulses of the calibration's engine (one run, through the bar
     bundle's chain) are those of the same run recorded every 1 us, to a fraction of a standard
-    error of the mean; recorded at the DAQ's 20 us, as before, the rise is several off."""
+    error of the mean; recorded at the DAQ's 20 us the rise is more than 1.5 of them off."""
     eng = bundle_engine(diagnosis_config(), examples / "ex_none" / "hb_medium")
 
     def pulses(output_interval: float) -> dict[str, np.ndarray]:
